@@ -1,13 +1,14 @@
 # renders: scene geometry against a pinhole model and an analytic silhouette, forward
 # kinematics of every model with visuals, a reference image, video frame count and duration
-# (ffprobe), missing/failing ffmpeg, plots, options. Tests needing GL, ffmpeg or a font WARN
-# and return when the machine lacks them. lb_models is linked here only (for the SCARA's
-# spec); the library itself sees lb_spec alone. lb_run provides the recorder.
+# (ffprobe), missing/failing ffmpeg, trace and XY plots, options. Tests needing GL, ffmpeg,
+# a font or PLplot's cairo drivers WARN and return when the machine lacks them. lb_models is
+# linked here only (for the SCARA's spec); the library itself sees lb_spec alone. lb_run
+# provides the recorder.
 if(NOT TARGET lb_renders)
   message(STATUS "tests/renders skipped: lb_renders is not part of this build "
                  "(add_subdirectory(renders) before tests)")
   return()
 endif()
 lb_add_test(renders_test
-  SOURCES options_test.cc scene_test.cc video_test.cc run_test.cc
+  SOURCES options_test.cc scene_test.cc video_test.cc run_test.cc xy_plot_test.cc
   LIBS lb_renders lb_models lb_run)
