@@ -1,5 +1,6 @@
 #include "bench/core/params.h"
 
+#include <algorithm>
 #include <sstream>
 
 namespace lb {
@@ -207,6 +208,43 @@ std::string FormatParamRows(const std::vector<ParamRow>& rows) {
   return out;
 }
 
+std::vector<std::string> SplitKeyPath(const std::string& key) {
+  std::vector<std::string> parts;
+  size_t i = 0;
+  const auto fail = [&](const std::string& why) -> ConfigError {
+    return ConfigError("malformed key '" + key + "': " + why +
+                       "; expected a dotted key path such as model.params.load_inertia_scale "
+                       "or references.\"r/load/angle\".final");
+  };
+  while (true) {
+    while (i < key.size() && key[i] == ' ') ++i;
+    std::string part;
+    if (i < key.size() && (key[i] == '"' || key[i] == '\'')) {
+      const char q = key[i];
+      const size_t end = key.find(q, i + 1);
+      if (end == std::string::npos) throw fail("unterminated quote");
+      part = key.substr(i + 1, end - i - 1);
+      if (part.empty()) throw fail("empty quoted part");
+      i = end + 1;
+    } else {
+      const size_t end = key.find('.', i);
+      part = key.substr(i, end == std::string::npos ? std::string::npos : end - i);
+      while (!part.empty() && part.back() == ' ') part.pop_back();
+      if (part.empty()) throw fail("empty part");
+      if (part.find_first_of("\"' ") != std::string::npos) {
+        throw fail("malformed part '" + part + "'");
+      }
+      i = end == std::string::npos ? key.size() : end;
+    }
+    parts.push_back(part);
+    while (i < key.size() && key[i] == ' ') ++i;
+    if (i >= key.size()) break;
+    if (key[i] != '.') throw fail("expected '.' after '" + part + "'");
+    ++i;
+  }
+  return parts;
+}
+
 void SetByPath(toml::table* root, const std::string& path, const std::string& text) {
   if (path.empty()) throw ConfigError("--set: empty key in '" + path + "=" + text + "'");
   toml::table parsed;
@@ -218,28 +256,26 @@ void SetByPath(toml::table* root, const std::string& path, const std::string& te
     t.insert("v", text);
     parsed = std::move(t);
   }
-  // Walk the dotted path, creating tables as needed.
+  std::vector<std::string> parts;
+  try {
+    parts = SplitKeyPath(path);
+  } catch (const ConfigError& e) {
+    throw ConfigError(std::string("--set: ") + e.what());
+  }
+  // Walk the parts, creating tables as needed.
   toml::table* table = root;
-  size_t start = 0;
-  while (true) {
-    const size_t dot = path.find('.', start);
-    const std::string part = path.substr(start, dot == std::string::npos ? dot : dot - start);
-    if (part.empty()) throw ConfigError("--set: malformed key '" + path + "'");
-    if (dot == std::string::npos) {
-      table->insert_or_assign(part, *parsed.get("v"));
-      return;
-    }
-    toml::node* next = table->get(part);
+  for (size_t k = 0; k + 1 < parts.size(); ++k) {
+    toml::node* next = table->get(parts[k]);
     if (!next) {
-      table->insert(part, toml::table{});
-      next = table->get(part);
+      table->insert(parts[k], toml::table{});
+      next = table->get(parts[k]);
     }
     if (!next->is_table()) {
-      throw ConfigError("--set " + path + ": '" + part + "' is not a table");
+      throw ConfigError("--set " + path + ": '" + parts[k] + "' is not a table");
     }
     table = next->as_table();
-    start = dot + 1;
   }
+  table->insert_or_assign(parts.back(), *parsed.get("v"));
 }
 
 std::string TomlToString(const toml::table& table) {

@@ -313,8 +313,15 @@ class Describer {
 /// Formats rows as an aligned plain-text table.
 std::string FormatParamRows(const std::vector<ParamRow>& rows);
 
+/// The parts of a TOML dotted key path, each bare or quoted ("..." or '...', which may hold
+/// dots and slashes): references."r/load/angle".final -> {references, r/load/angle, final}.
+/// Spaces around the dots are allowed. Throws ConfigError naming the key for empty parts,
+/// unterminated quotes and stray characters.
+std::vector<std::string> SplitKeyPath(const std::string& key);
+
 /// Parses `text` (a TOML value, e.g. "0.5", "[1,2]", "\"bullet\"", or a bare word taken as a
-/// string) and sets it at the dotted `path` inside `root`, creating tables as needed.
+/// string) and sets it at the dotted `path` (SplitKeyPath: parts may be quoted) inside `root`,
+/// creating tables as needed.
 /// Used for `--set a.b=v`. Throws ConfigError on malformed input.
 void SetByPath(toml::table* root, const std::string& path, const std::string& text);
 

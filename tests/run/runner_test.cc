@@ -126,3 +126,28 @@ TEST_CASE("a period that is not a whole multiple of the step names both values",
 
 }  // namespace
 }  // namespace lb
+
+namespace lb {
+namespace {
+
+TEST_CASE("overrides (--set): a key part may be quoted, references.\"r/plant/input\".amplitude", "[runner][set]") {
+  const std::string text = Integrator(0, 0.005);
+  const Scenario bare = ParseScenario(text, "bare.toml", {"references.r/plant/input.amplitude=2.5"});
+  const Scenario dq =
+      ParseScenario(text, "dq.toml", {"references.\"r/plant/input\".amplitude=2.5"});
+  const Scenario sq = ParseScenario(text, "sq.toml", {"references.'r/plant/input'.amplitude=2.5"});
+  CHECK(bare.references.at("r/plant/input").amplitude == 2.5);
+  CHECK(dq.references.at("r/plant/input").amplitude == 2.5);
+  CHECK(sq.references.at("r/plant/input").amplitude == 2.5);
+  CHECK(dq.references.size() == 1);
+  // A dot inside quotes stays in the key (an unknown reference channel then, named as such).
+  CHECK_THROWS_WITH(ParseScenario(text, "dot.toml", {"references.\"r/plant.x\".amplitude=1"}),
+                    Catch::Contains("r/plant.x"));
+  CHECK_THROWS_WITH(ParseScenario(text, "open.toml", {"references.\"r/plant/input.amplitude=1"}),
+                    Catch::Contains("unterminated quote"));
+  CHECK_THROWS_WITH(ParseScenario(text, "after.toml", {"references.\"r/plant/input\"x.amplitude=1"}),
+                    Catch::Contains("malformed key"));
+}
+
+}  // namespace
+}  // namespace lb
