@@ -381,8 +381,9 @@ double PracticalStabilityLimit(double wn, const StabilityProbe& stable,
   return PracticalStabilityRange(wn, stable, options).zeta_prac;
 }
 
-PiDesign PiFromPracticalStability(double alpha2, double k, double wn, const StabilityProbe& stable,
-                                  double margin, const PracticalStabilityOptions& options) {
+PiDesign PracticalPiDesign(double alpha2, double k, double wn, const StabilityProbe& stable,
+                           double margin, const PracticalStabilityOptions& options,
+                           std::string* failure) {
   if (!(margin > 0 && margin <= 1)) {
     throw ConfigError(fmt::format(
         "PI design: margin = {:g} must be in (0, 1] (the fraction of zeta_prac; 0.4 = the "
@@ -398,13 +399,23 @@ PiDesign PiFromPracticalStability(double alpha2, double k, double wn, const Stab
   d.zeta_prac = range.zeta_prac;
   d.zeta = margin * d.zeta_prac;
   if (d.zeta < d.zeta_min || !stable(d.zeta, wn)) {
-    throw ConfigError(fmt::format(
+    *failure = fmt::format(
         "PI design: zeta = margin * zeta_prac = {:g} * {:g} = {:g} is not stable at wn = {:g} "
         "rad/s (stable from zeta = {:g}: below it the PI is integral-dominated, seed line "
         "3600); choose a smaller wn or a larger margin",
-        margin, d.zeta_prac, d.zeta, wn, d.zeta_min));
+        margin, d.zeta_prac, d.zeta, wn, d.zeta_min);
+    return d;
   }
+  failure->clear();
   d.gains = PiFromDesign(alpha2, k, d.zeta, wn);
+  return d;
+}
+
+PiDesign PiFromPracticalStability(double alpha2, double k, double wn, const StabilityProbe& stable,
+                                  double margin, const PracticalStabilityOptions& options) {
+  std::string failure;
+  PiDesign d = PracticalPiDesign(alpha2, k, wn, stable, margin, options, &failure);
+  if (!failure.empty()) throw ConfigError(failure);
   return d;
 }
 
@@ -501,8 +512,7 @@ NctfNotch NotchDesign(double resonance_hz, double zeta_f, double pole_hz, double
   return f;
 }
 
-NctfDesign DesignNctf(const NctfExperiment& x, const NctfDesignOptions& o,
-                      const StabilityProbe& probe) {
+NctfDesign DesignNctfObject(const NctfExperiment& x, const NctfDesignOptions& o) {
   const size_t n = x.t.size();
   if (x.angle.size() != n || (!x.rate.empty() && x.rate.size() != n)) {
     throw ConfigError(
@@ -574,20 +584,27 @@ NctfDesign DesignNctf(const NctfExperiment& x, const NctfDesignOptions& o,
         NotchDesign(out.resonance_hz, o.notch_zeta, o.notch_pole_hz, o.notch_pole_zeta, out.alpha2);
     out.has_notch = true;
   }
+  return out;
+}
+
+StabilityProbe DefaultLinearProbe(const NctfDesign& d, const NctfDesignOptions& o) {
+  LinearLoop loop;
+  loop.alpha2 = d.alpha2;
+  loop.k = d.k;
+  loop.period = o.period;
+  loop.resonance_hz = std::max(0.0, d.resonance_hz);
+  loop.resonance_zeta = o.resonance_zeta;
+  loop.rate_from_difference = o.rate_from_difference;
+  loop.delay_steps = o.delay_steps;
+  if (d.has_notch) loop.notch = d.notch;
+  return LinearStabilityProbe(loop);
+}
+
+NctfDesign DesignNctf(const NctfExperiment& x, const NctfDesignOptions& o,
+                      const StabilityProbe& probe) {
+  NctfDesign out = DesignNctfObject(x, o);
   // Step (5): PI from the practical stability limit.
-  StabilityProbe p = probe;
-  if (!p) {
-    LinearLoop loop;
-    loop.alpha2 = out.alpha2;
-    loop.k = out.k;
-    loop.period = o.period;
-    loop.resonance_hz = std::max(0.0, out.resonance_hz);
-    loop.resonance_zeta = o.resonance_zeta;
-    loop.rate_from_difference = o.rate_from_difference;
-    loop.delay_steps = o.delay_steps;
-    if (out.has_notch) loop.notch = out.notch;
-    p = LinearStabilityProbe(loop);
-  }
+  const StabilityProbe p = probe ? probe : DefaultLinearProbe(out, o);
   out.pi = PiFromPracticalStability(out.alpha2, out.k, o.wn, p, o.margin, o.stability);
   return out;
 }

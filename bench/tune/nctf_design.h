@@ -142,6 +142,14 @@ PiDesign PiFromPracticalStability(double alpha2, double k, double wn, const Stab
                                   double margin = 0.4,
                                   const PracticalStabilityOptions& options = {});
 
+/// PiFromPracticalStability without the throw for a margin ζ that is not stable: then
+/// `*failure` says why and the result has wn, zeta_prac, zeta_min, margin and zeta but no gains
+/// (for a search over ω_n that reports every ζ_prac); else `*failure` is cleared. Still throws
+/// as PracticalStabilityRange (no stable ζ at all) and for a bad margin.
+PiDesign PracticalPiDesign(double alpha2, double k, double wn, const StabilityProbe& stable,
+                           double margin, const PracticalStabilityOptions& options,
+                           std::string* failure);
+
 /// The linear sampled loop that LinearStabilityProbe checks: the simplified object
 /// Kα₂/(s(s+α₂)) (eq. 2), optionally times the resonance ω_r²/(s² + 2ζ_r ω_r s + ω_r²) of the
 /// fourth-order object (Sec. 3.2, eq. 1), zero-order held at the controller period, and the
@@ -223,5 +231,15 @@ struct NctfDesign {
 /// naming the quantity (u_r, sizes, and the errors of the steps).
 NctfDesign DesignNctf(const NctfExperiment& experiment, const NctfDesignOptions& options = {},
                       const StabilityProbe& probe = {});
+
+/// Steps (i)–(iii) and (6) of DesignNctf — everything but the PI (`pi` left empty): for a caller
+/// whose stability probe needs the NCT and notch (a closed-loop run of the designed controller)
+/// and which then calls PiFromPracticalStability itself. Throws as DesignNctf.
+NctfDesign DesignNctfObject(const NctfExperiment& experiment, const NctfDesignOptions& options = {});
+
+/// The linear probe DesignNctf uses when none is given: LinearStabilityProbe of the loop with
+/// the design's α₂, K, resonance (`options.resonance_zeta`) and notch, `options.period`,
+/// `rate_from_difference` and `delay_steps`.
+StabilityProbe DefaultLinearProbe(const NctfDesign& design, const NctfDesignOptions& options);
 
 }  // namespace lb

@@ -21,6 +21,7 @@
 #include "bench/record/recorder.h"
 #include "bench/run/evaluate.h"
 #include "bench/run/runner.h"
+#include "bench/tune/tune_common.h"
 #include "models/registry.h"
 
 namespace lb {
@@ -32,9 +33,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // ---------------------------------------------------------------------------------------------
 // Options
 
-using FieldPtr = std::variant<double*, int*, std::string*>;
-
-std::vector<std::pair<std::string, FieldPtr>> OptionFields(UltimateGainOptions* o) {
+std::vector<std::pair<std::string, TuneFieldPtr>> OptionFields(UltimateGainOptions* o) {
   return {{"method", &o->method},
           {"k_min", &o->k_min},
           {"k_max", &o->k_max},
@@ -57,12 +56,6 @@ std::vector<std::pair<std::string, FieldPtr>> OptionFields(UltimateGainOptions* 
 }
 
 /// A TOML float literal: %.12g with a decimal point (inf/nan stay as they are).
-std::string TomlNumber(double v) {
-  std::string s = fmt::format("{:.12g}", v);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
 std::string Where(const Scenario& s) { return s.source_file.empty() ? s.name : s.source_file; }
 
 // ---------------------------------------------------------------------------------------------
@@ -229,14 +222,18 @@ toml::table ConstantSource(double value) {
 struct Response {
   std::vector<double> t, e;
   bool diverged = false;
+  /// Times at which the command sat at a limit of its channel's physical range (P-only runs).
+  std::vector<double> saturated_t;
 };
 
 Response RunPOnly(const Scenario& exp, const TuneLoop& loop) {
   const RunResult run = RunScenario(exp, "");
   const Recording& rec = run.recording;
-  const int ir = rec.Find(loop.r), iy = rec.Find(loop.y);
+  const int ir = rec.Find(loop.r), iy = rec.Find(loop.y), iu = rec.Find(loop.u);
   Response out;
   out.diverged = run.diverged;
+  const double u_lo = iu >= 0 ? rec.channels[iu].min : -kInf;
+  const double u_hi = iu >= 0 ? rec.channels[iu].max : kInf;
   if (ir < 0 || iy < 0) {
     throw ConfigError(
         fmt::format("tune pid: channels {} and {} were not recorded", loop.r, loop.y));
@@ -248,6 +245,11 @@ Response RunPOnly(const Scenario& exp, const TuneLoop& loop) {
     if (!std::isfinite(e)) break;  // the diverged sample
     out.t.push_back(rec.time[i]);
     out.e.push_back(e);
+    if (iu >= 0) {
+      const double u = rec.columns[iu][i];
+      const double tol = 1e-9 * std::max(1.0, std::abs(u));
+      if (u >= u_hi - tol || u <= u_lo + tol) out.saturated_t.push_back(rec.time[i]);
+    }
   }
   return out;
 }
@@ -404,6 +406,14 @@ UltimateGainResult GainSearch(const Scenario& base, const TuneLoop& loop,
     if (x.diverged && !(x.decay_ratio > 1)) x.decay_ratio = kInf;
     if (!x.diverged && std::isnan(x.decay_ratio)) x.decay_ratio = 0;  // settled
     x.classification = Classify(x.decay_ratio, x.diverged, o.sustained_band);
+    // An oscillation whose command sits at the actuator limit after the transient is held by
+    // the saturation, not by the loop: the linear loop grows (a saturated limit cycle has a
+    // decay ratio of 1 at every gain above K_u).
+    const size_t skip = static_cast<size_t>(2 * o.transient_periods);
+    if (!x.diverged && r.a.peak_times.size() > skip && !r.response.saturated_t.empty() &&
+        r.response.saturated_t.back() >= r.a.peak_times[skip]) {
+      x.classification = "saturated";
+    }
     res.log.push_back(x);
     if (progress) progress(x);
     if (x.diverged && x.peaks < 2) {
@@ -415,7 +425,7 @@ UltimateGainResult GainSearch(const Scenario& base, const TuneLoop& loop,
     }
     // A response that settled early says nothing about the length the next one needs.
     if (!r.a.settled || x.diverged) duration = NextDuration(r.a, first, o);
-    return x.diverged || x.decay_ratio >= 1;
+    return x.diverged || x.decay_ratio >= 1 || x.classification == "saturated";
   };
 
   // Expansion: k_min, k_min f, ... until a growing response or k_max.
@@ -560,47 +570,7 @@ UltimateGainResult Relay(const Scenario& base, const TuneLoop& loop, const Ultim
 // ---------------------------------------------------------------------------------------------
 
 void SetUltimateGainOption(UltimateGainOptions* options, const std::string& assignment) {
-  const size_t eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw ConfigError("--tune '" + assignment + "': expected key=value, e.g. k_max=200");
-  }
-  std::string key = assignment.substr(0, eq);
-  std::string value = assignment.substr(eq + 1);
-  if (key.rfind("tune.", 0) == 0) key = key.substr(5);
-  std::string keys;
-  for (auto& [name, ptr] : OptionFields(options)) {
-    keys += (keys.empty() ? "" : ", ") + name;
-    if (name != key) continue;
-    if (std::string** s = std::get_if<std::string*>(&ptr)) {
-      if (value.size() >= 2 && value.front() == '"' && value.back() == '"') {
-        value = value.substr(1, value.size() - 2);
-      }
-      **s = value;
-      return;
-    }
-    const char* begin = value.c_str();
-    char* end = nullptr;
-    if (double** d = std::get_if<double*>(&ptr)) {
-      const double v = std::strtod(begin, &end);
-      if (value.empty() || *end != '\0') {
-        throw ConfigError(
-            fmt::format("--tune {}: tune.{} expects a number, got '{}'", assignment, key, value));
-      }
-      **d = v;
-      return;
-    }
-    int** i = std::get_if<int*>(&ptr);
-    const long v = std::strtol(begin, &end, 10);
-    if (value.empty() || *end != '\0' || v < std::numeric_limits<int>::min() ||
-        v > std::numeric_limits<int>::max()) {
-      throw ConfigError(
-          fmt::format("--tune {}: tune.{} expects an integer, got '{}'", assignment, key, value));
-    }
-    **i = static_cast<int>(v);
-    return;
-  }
-  throw ConfigError(
-      fmt::format("--tune {}: unknown option tune.{}; options are: {}", assignment, key, keys));
+  SetTuneField(OptionFields(options), assignment, "k_max=200");
 }
 
 void ValidateUltimateGainOptions(const UltimateGainOptions& o) {

@@ -63,7 +63,9 @@ void ValidateUltimateGainOptions(const UltimateGainOptions& options);
 /// One closed-loop experiment of the search.
 struct UltimateGainExperiment {
   double k = 0;                ///< P gain (gain search) or relay amplitude d (relay).
-  std::string classification;  ///< decaying | sustained | growing | limit_cycle (relay).
+  /// decaying | sustained | growing | saturated (an oscillation held by the command's limit
+  /// after the transient: counted as growing) | limit_cycle (relay).
+  std::string classification;
   /// Amplitude ratio of successive peaks of the error over one period, fitted over the peaks
   /// after the transient; < 1 decaying, > 1 growing. NaN when fewer than 3 peaks, 0 when the
   /// response settled before a ratio could be measured, inf when it diverged that early.
