@@ -15,16 +15,22 @@ add_library(lb_run STATIC record/recorder.cc run/runner.cc run/evaluate.cc run/p
 target_link_libraries(lb_run PUBLIC lb_scenario lb_report nlohmann_json::nlohmann_json
                                     Threads::Threads)
 
-# PID auto-tuning: ultimate-gain experiments and ZN/TL rules (`loopbench tune pid`).
-add_library(lb_tune STATIC tune/tune_pid.cc)
-target_link_libraries(lb_tune PUBLIC lb_run)
-
-# NCTF design (`loopbench tune nctf`, next): signal processing on recorded open-loop samples.
+# NCTF design steps: signal processing on recorded open-loop samples (no model, no engine).
 add_library(lb_nctf_design STATIC tune/nctf_design.cc)
 target_link_libraries(lb_nctf_design PUBLIC lb_core)
 
+# Auto-tuning on the simulated plant: ultimate-gain experiments and ZN/TL rules
+# (`loopbench tune pid`), the NCTF design with closed-loop practical-stability probes
+# (`loopbench tune nctf`; plots through lb_renders).
+add_library(lb_tune STATIC tune/tune_common.cc tune/tune_pid.cc tune/tune_nctf.cc)
+target_link_libraries(lb_tune PUBLIC lb_run lb_nctf_design lb_renders)
+
+# Controller comparison studies (`loopbench study`): tune once, run the grid, tabulate, plot.
+add_library(lb_study STATIC study/study.cc)
+target_link_libraries(lb_study PUBLIC lb_tune lb_renders)
+
 add_executable(loopbench app/main.cc)
-target_link_libraries(loopbench PRIVATE lb_run lb_tune CLI11::CLI11)
+target_link_libraries(loopbench PRIVATE lb_run lb_tune lb_study CLI11::CLI11)
 target_compile_definitions(loopbench PRIVATE LB_SCENARIO_DIR="${LB_ROOT}/bench/scenarios")
 set_target_properties(loopbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 

@@ -162,7 +162,22 @@ void DrawFigure(const Figure& fig, const std::string& device, const std::string&
   plinit();
   pladv(0);
   plschr(0, 0.95);
-  plvpor(0.095, 0.975, 0.13, 0.84);
+  // Legend rows: PLplot gives every column the width of the longest label, so long labels
+  // wrap into more rows (the axes move down to make room) instead of running off the page.
+  size_t longest = 0;
+  int labelled = 0;
+  for (int i = 0; i < n && labelled < static_cast<int>(kMaxLegend); ++i) {
+    if (fig.series[i].label.empty()) continue;
+    longest = std::max(longest, fig.series[i].label.size());
+    ++labelled;
+  }
+  int legend_rows = 1;
+  while (legend_rows < labelled &&
+         (longest + 6) * static_cast<size_t>((labelled + legend_rows - 1) / legend_rows) > 110) {
+    ++legend_rows;
+  }
+  const int legend_columns = labelled > 0 ? (labelled + legend_rows - 1) / legend_rows : 1;
+  plvpor(0.095, 0.975, 0.13, 0.84 - 0.075 * (legend_rows - 1));
 
   plwind(fig.x0, fig.x1, fig.y0, fig.y1);
   plcol0(kGrid);
@@ -173,7 +188,7 @@ void DrawFigure(const Figure& fig, const std::string& device, const std::string&
   plbox(fig.log_x ? "bcnstl" : "bcnst", 0, 0, "bcnstv", 0, 0);
   pllab(Escape(fig.x_label).c_str(), Escape(fig.y_label).c_str(), "");
   plschr(0, 1.1);
-  plmtex("t", 3.4, 0.0, 0.0, Escape(fig.title).c_str());
+  plmtex("t", 3.4 + 1.9 * (legend_rows - 1), 0.0, 0.0, Escape(fig.title).c_str());
   plschr(0, 0.95);
 
   for (int i = 0; i < n; ++i) {
@@ -195,7 +210,7 @@ void DrawFigure(const Figure& fig, const std::string& device, const std::string&
   }
   pllsty(1);
 
-  // Legend in one row above the axes, right-aligned.
+  // Legend above the axes, right-aligned, in legend_rows rows.
   std::vector<PLINT> opts, text_colors, line_colors, styles, symbol_colors, symbol_numbers;
   std::vector<PLFLT> widths, symbol_scales;
   std::vector<std::string> texts;
@@ -219,7 +234,8 @@ void DrawFigure(const Figure& fig, const std::string& device, const std::string&
     PLFLT legend_w = 0, legend_h = 0;
     plscol0a(kBackground, 255, 255, 255, 0.85);
     pllegend(&legend_w, &legend_h, PL_LEGEND_ROW_MAJOR, PL_POSITION_TOP | PL_POSITION_OUTSIDE,
-             0.0, 0.005, 0.05, kBackground, kGrid, 1, 1, entries, entries, opts.data(), 0.6,
+             0.0, 0.005, 0.05, kBackground, kGrid, 1, legend_rows, legend_columns, entries,
+             opts.data(), 0.6,
              0.85, 1.6, 0.0, text_colors.data(), text_ptrs.data(), nullptr, nullptr, nullptr,
              nullptr, line_colors.data(), styles.data(), widths.data(), symbol_colors.data(),
              symbol_scales.data(), symbol_numbers.data(), symbols.data());
@@ -303,7 +319,12 @@ Figure XyFigure(const XyPlot& plot, const std::string& id, const PlotOptions& o)
                                             plot.log_x ? " with x > 0 (log x axis)" : ""));
   }
   PaddedNiceRange(x_lo, x_hi, 8, &fig.x0, &fig.x1);
-  PaddedNiceRange(y_lo, y_hi, 6, &fig.y0, &fig.y1);
+  if (std::isfinite(plot.y_min) && std::isfinite(plot.y_max) && plot.y_min < plot.y_max) {
+    fig.y0 = plot.y_min;
+    fig.y1 = plot.y_max;
+  } else {
+    PaddedNiceRange(y_lo, y_hi, 6, &fig.y0, &fig.y1);
+  }
   return fig;
 }
 

@@ -3,6 +3,7 @@
 /// drawn by PLplot with its cairo drivers (pngcairo, svgcairo); XY plots of arbitrary series
 /// (WriteXyPlot) drawn by the same code.
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,11 @@ struct XyPlot {
   std::string y_label;
   std::vector<XySeries> series;  ///< Drawn in order, colours PaletteColor(0), (1), ...
   bool log_x = false;            ///< Logarithmic x axis (positive x only).
+  /// Fixed y range (y_min < y_max, both finite): the axes show only it and lines leaving it
+  /// are clipped at the frame (e.g. an unstable response among stable ones). Default: the
+  /// finite data, padded 5 % and rounded.
+  double y_min = std::numeric_limits<double>::quiet_NaN();
+  double y_max = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Writes `<dir>/<id>.png` and `<dir>/<id>.svg` (through `.partial` names, creating `dir`)

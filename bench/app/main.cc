@@ -1,4 +1,4 @@
-// The loopbench command line: list, describe, run, sweep, demo, tune pid.
+// The loopbench command line: list, describe, run, sweep, demo, render, tune pid|nctf.
 // Exit codes: 0 ok; 1 a check declared in the scenario failed (incl. a diverged run);
 // 2 usage or configuration error.
 
@@ -17,6 +17,8 @@
 #include "bench/run/runner.h"
 #include "bench/run/sweep.h"
 #include "bench/scenario/scenario.h"
+#include "bench/study/study.h"
+#include "bench/tune/tune_nctf.h"
 #include "bench/tune/tune_pid.h"
 #include "renders/render_error.h"
 #include "renders/plots.h"
@@ -304,6 +306,15 @@ int Main(int argc, char** argv) {
   bool demo_no_render = false;
   demo->add_flag("--no-render", demo_no_render, "skip videos, posters and plots");
 
+  auto* study = app.add_subcommand(
+      "study", "controller comparison study: tune each controller once, run the grid, tabulate");
+  std::string study_path;
+  int study_jobs = 0;
+  study->add_option("study", study_path, "study TOML file (bench/study/README.md)")->required();
+  study->add_option("--jobs", study_jobs, "parallel runs (default: all cores)");
+  study->add_option("--out", out, "output directory (default out/)");
+  study->add_option("--set", sets, "override a key of the base scenario")->take_all();
+
   auto* tune = app.add_subcommand("tune", "automatic tuning experiments on the simulated plant");
   tune->require_subcommand(1);
   auto* tune_pid = tune->add_subcommand(
@@ -320,6 +331,18 @@ int Main(int argc, char** argv) {
       ->take_all();
   tune_pid->add_option("--set", sets, "override a scenario key")->take_all();
   tune_pid->add_option("--out", out, "output directory (default out/)");
+  auto* tune_nctf = tune->add_subcommand(
+      "nctf",
+      "NCTF design from an open-loop stepwise-input experiment (ch. 8): NCT, notch, PI "
+      "from the practical stability limit -> [controller]");
+  tune_nctf->add_option("scenario", scenario_path, "the experiment's scenario TOML file")
+      ->required();
+  tune_nctf->add_option("--tune", tune_opts,
+                        "design option key=value, e.g. wn=20, margin=0.4, notch_pole_hz=60 "
+                        "(bench/tune/README.md)")
+      ->take_all();
+  tune_nctf->add_option("--set", sets, "override a scenario key")->take_all();
+  tune_nctf->add_option("--out", out, "output directory (default out/)");
 
   try {
     app.parse(argc, argv);
@@ -365,10 +388,23 @@ int Main(int argc, char** argv) {
     }
     return code;
   }
+  if (study->parsed()) {
+    StudyOptions o;
+    o.study_path = study_path;
+    o.overrides = sets;
+    o.out_dir = out;
+    o.jobs = study_jobs;
+    return RunStudy(o).exit_code;
+  }
   if (tune_pid->parsed()) {
     UltimateGainOptions o;
     for (const std::string& a : tune_opts) SetUltimateGainOption(&o, a);
     return RunTunePid(scenario_path, sets, tune_rule, o, out);
+  }
+  if (tune_nctf->parsed()) {
+    NctfTuneOptions o;
+    for (const std::string& a : tune_opts) SetNctfTuneOption(&o, a);
+    return RunTuneNctf(scenario_path, sets, o, out);
   }
   return 2;
 }

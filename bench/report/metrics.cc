@@ -384,4 +384,24 @@ double ModelFollowingError(std::span<const double> t, std::span<const double> y,
       [](double, double x) { return std::abs(x); });
 }
 
+double EstimateResolution(const std::vector<double>& v) {
+  std::vector<double> d;
+  for (double x : v) {
+    if (std::isfinite(x)) d.push_back(x);
+  }
+  std::sort(d.begin(), d.end());
+  d.erase(std::unique(d.begin(), d.end()), d.end());
+  if (d.size() < 3) return 0;
+  double q = std::numeric_limits<double>::infinity();
+  for (size_t i = 1; i < d.size(); ++i) q = std::min(q, d[i] - d[i - 1]);
+  if (!(q > 0)) return 0;
+  // Every difference a whole multiple of q (up to rounding of the stored values).
+  const double tol = 1e-3;
+  for (size_t i = 1; i < d.size(); ++i) {
+    const double r = (d[i] - d[i - 1]) / q;
+    if (std::abs(r - std::round(r)) > tol) return 0;
+  }
+  return q;
+}
+
 }  // namespace lb

@@ -12,6 +12,7 @@
 #include <limits>
 #include <optional>
 #include <span>
+#include <vector>
 
 namespace lb {
 
@@ -123,6 +124,10 @@ double SteadyStateError(std::span<const double> t, std::span<const double> e, do
 /// (reference-model) response sampled on the same grid; trapezoidal on the grid.
 double ModelFollowingError(std::span<const double> t, std::span<const double> y,
                            std::span<const double> y_m, const TimeWindow& window = {});
+
+/// Smallest step between the distinct values of `v` if they all lie on a common grid (every
+/// difference a whole multiple of it, at least 3 distinct values); 0 if not quantised.
+double EstimateResolution(const std::vector<double>& v);
 
 }  // namespace lb
 

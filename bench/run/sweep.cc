@@ -2,7 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <cstring>
+#include <exception>
 #include <filesystem>
 #include <mutex>
 #include <set>
@@ -14,9 +18,33 @@
 #include "bench/scenario/scenario.h"
 
 namespace lb {
-namespace {
 
-std::string Sanitize(const std::string& s) {
+void ParallelFor(size_t count, int jobs, const std::function<void(size_t)>& fn) {
+  if (count == 0) return;
+  const int threads = std::max(
+      1, std::min<int>(jobs > 0 ? jobs : std::max(1u, std::thread::hardware_concurrency()),
+                       static_cast<int>(std::min<size_t>(count, 1u << 20))));
+  std::vector<std::exception_ptr> errors(count);
+  std::atomic<size_t> next{0};
+  auto worker = [&] {
+    for (size_t i; (i = next++) < count;) {
+      try {
+        fn(i);
+      } catch (...) {
+        errors[i] = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
+std::string PathComponent(const std::string& s) {
   std::string out;
   for (char c : s) {
     out += (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_' ||
@@ -33,8 +61,6 @@ std::string CsvCell(const std::string& s) {
   for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
   return out + "\"";
 }
-
-}  // namespace
 
 SweepAxis ParseVary(const std::string& text) {
   const size_t eq = text.find('=');
@@ -100,39 +126,31 @@ int RunSweep(const SweepOptions& o) {
       const std::string key = o.axes[a].key.substr(o.axes[a].key.rfind('.') + 1);
       l += (l.empty() ? "" : "_") + key + "=" + points[p][a];
     }
-    return Sanitize(l.empty() ? "base" : l);
+    return PathComponent(l.empty() ? "base" : l);
   };
 
   std::vector<Summary> summaries(jobs.size());
   std::vector<RunResult> results(jobs.size());
   std::vector<std::string> errors(jobs.size());
-  std::atomic<size_t> next{0}, done{0};
+  std::atomic<size_t> done{0};
   std::mutex print;
-  const int threads = std::max(
-      1, std::min<int>(o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency()),
-                       static_cast<int>(jobs.size())));
-  auto worker = [&] {
-    for (size_t i; (i = next++) < jobs.size();) {
-      const Job& job = jobs[i];
-      try {
-        results[i] = RunScenario(job.scenario, job.engine);
-        summaries[i] = Evaluate(job.scenario, results[i]);
-        summaries[i].run = &results[i];
-        WriteRunFolder(job.scenario, summaries[i], base + "/" + label(job.point) + "/" + job.engine);
-      } catch (const std::exception& e) {
-        errors[i] = e.what();
-      }
-      const size_t d = ++done;
-      if (!o.quiet) {
-        std::lock_guard<std::mutex> lock(print);
-        fmt::print("[{}/{}] {} {}\n", d, jobs.size(), label(job.point),
-                   errors[i].empty() ? OneLineResult(summaries[i]) : "error: " + errors[i]);
-      }
+  ParallelFor(jobs.size(), o.jobs, [&](size_t i) {
+    const Job& job = jobs[i];
+    try {
+      results[i] = RunScenario(job.scenario, job.engine);
+      summaries[i] = Evaluate(job.scenario, results[i]);
+      summaries[i].run = &results[i];
+      WriteRunFolder(job.scenario, summaries[i], base + "/" + label(job.point) + "/" + job.engine);
+    } catch (const std::exception& e) {
+      errors[i] = e.what();
     }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
-  for (std::thread& t : pool) t.join();
+    const size_t d = ++done;
+    if (!o.quiet) {
+      std::lock_guard<std::mutex> lock(print);
+      fmt::print("[{}/{}] {} {}\n", d, jobs.size(), label(job.point),
+                 errors[i].empty() ? OneLineResult(summaries[i]) : "error: " + errors[i]);
+    }
+  });
   for (const std::string& e : errors) {
     if (!e.empty()) throw ConfigError(e);
   }

@@ -1,10 +1,25 @@
 #pragma once
 /// Parameter sweeps: the grid of --vary values, run in parallel, one folder per point.
 
+#include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
 namespace lb {
+
+/// Calls fn(i) once for every i in [0, count) on min(jobs, count) threads (jobs <= 0: one per
+/// core), in no particular order; returns when all have run. An exception escaping fn is kept
+/// and, once every index has run, the one of the lowest index is rethrown. Shared by `sweep`
+/// and `study`; results written to per-index slots are therefore independent of `jobs`.
+void ParallelFor(size_t count, int jobs, const std::function<void(size_t)>& fn);
+
+/// `s` as one path component: letters, digits and . - _ = kept, everything else '_'.
+std::string PathComponent(const std::string& s);
+
+/// A CSV cell: `s` as is, or double-quoted (quotes doubled) if it holds a comma, quote or
+/// newline.
+std::string CsvCell(const std::string& s);
 
 /// One --vary key with its values (as TOML text).
 struct SweepAxis {

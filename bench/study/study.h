@@ -1,0 +1,246 @@
+#pragma once
+/// Controller comparison studies (`loopbench study STUDY.toml`): a closed-loop base scenario,
+/// a list of controllers (tuned once on the nominal base, or given), and a grid of axes
+/// (scenario keys with values); every grid point × controller runs in parallel, and the step
+/// responses are tabulated as overshoot, settling time and steady-state error with an
+/// "unstable" / "not settled" classification — the layout of seed 001 ch. 8 Table 5.
+/// File format, outputs and exit codes: bench/study/README.md.
+
+#include <cstddef>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "bench/core/params.h"
+#include "bench/record/recorder.h"
+#include "bench/report/metrics.h"  // EstimateResolution
+
+namespace lb {
+
+/// The tuning procedures a study controller may name.
+std::vector<std::string> StudyTuneTypes();  // pid | nctf | given
+
+/// One `[[controllers]]` entry: how the controller is obtained. `tune` decides the other
+/// keys (like a source's `type`): pid → rule, options; nctf → experiment, options;
+/// given → controller.
+struct StudyController {
+  std::string label;         ///< Table row and folder name, e.g. "Z-N"; unique.
+  std::string tune = "pid";  ///< pid | nctf | given
+  std::string rule = "zn";   ///< pid: a rule of PidRules() (zn, tl, ...).
+  /// pid, nctf: "key=value" options of the tuner (SetUltimateGainOption, SetNctfTuneOption).
+  std::vector<std::string> options;
+  /// nctf: the open-loop experiment scenario TuneNctf runs (relative to the study file).
+  std::string experiment;
+  /// given: a TOML file with a [controller] table (relative to the study file).
+  std::string controller;
+
+  template <class A>
+  void Serialize(A* a) {
+    if constexpr (requires { a->Require("label"); }) a->Require("label");
+    a->Visit("label", &label, "-", "name of the controller in the table and its folder");
+    a->VisitEnum("tune", &tune, StudyTuneTypes(),
+                 "pid: ultimate gain + rule on the base; nctf: TuneNctf on `experiment`; "
+                 "given: the [controller] of `controller`");
+    if (tune == "pid") {
+      a->Visit("rule", &rule, "-", "tuning rule: zn | zn_pi | tl | tl_pi | zn_classic | ...");
+      a->Visit("options", &options, "-",
+               "tuner options \"key=value\" (bench/tune/README.md), e.g. [\"k_max=200\"]");
+    } else if (tune == "nctf") {
+      a->Visit("experiment", &experiment, "-",
+               "open-loop stepwise-input experiment scenario (relative to the study file)");
+      a->Visit("options", &options, "-",
+               "NCTF design options \"key=value\" (bench/tune/README.md), e.g. [\"wn=20\"]");
+    } else {
+      a->Visit("controller", &controller, "-",
+               "TOML file holding a [controller] block (relative to the study file)");
+    }
+  }
+  void Validate() const;
+};
+
+/// One `[[axes]]` entry: a scenario key and the values it takes (a grid dimension).
+struct StudyAxis {
+  /// Scenario key path, TOML dotted-key syntax: model.params.load_inertia_scale,
+  /// references."r/load/angle".final (applied like `--set`).
+  std::string key;
+  std::vector<double> values;       ///< Values (SI, the key's unit).
+  std::vector<std::string> labels;  ///< One per value, for the table; empty = the values.
+  std::string title;                ///< Column header; empty = the key's last part.
+
+  template <class A>
+  void Serialize(A* a) {
+    if constexpr (requires { a->Require("key"); }) {
+      a->Require("key");
+      a->Require("values");
+    }
+    a->Visit("key", &key, "-", "scenario key path, e.g. model.params.load_inertia_scale");
+    a->Visit("values", &values, "SI", "values of the key (a number or an array of numbers)");
+    a->Visit("labels", &labels, "-", "one label per value for the table; [] = the values");
+    a->Visit("title", &title, "-", "column header of the axis; \"\" = the key's last part");
+  }
+  void Validate() const;
+};
+
+/// A study file, read strictly (unknown key = ConfigError with file:line:col). Paths are
+/// relative to the study file; LoadStudy resolves them.
+struct Study {
+  std::string name;  ///< Output folder name; default: the file name.
+  std::string description;
+  std::string scenario;              ///< Closed-loop base scenario; its [controller] is replaced.
+  std::string reference;             ///< r/E/Q: the step whose response is tabulated (type "step").
+  std::string output;                ///< Overshoot, settling time from this channel; "" = x/E/Q.
+  std::string measurement;           ///< Steady-state error from this channel; "" = y/E/Q.
+  double display_scale = 1;          ///< Display unit per SI unit (57.2958 for rad -> deg).
+  std::string display_unit;          ///< e.g. "deg"; "" = the SI unit of the channel.
+  double settling_threshold = 0.02;  ///< Settling band, fraction of the step.
+  /// y_final of the step info: "output" (the final output sample, MATLAB stepinfo) or
+  /// "reference" (the reference's final value, i.e. stepinfo(y, t, r_final)).
+  std::string final_value = "output";
+  /// Peak-to-peak band (output unit, SI) over the last `oscillation_window` of the run above
+  /// which a run is "unstable"; 0 = 5 × the measurement's resolution (estimated from its
+  /// distinct recorded values), or 2 % of the step if the measurement is not quantised.
+  double oscillation_band = 0;
+  double oscillation_window = 0.25;  ///< Fraction of the run (at its end) checked.
+  std::vector<StudyController> controllers;
+  std::vector<StudyAxis> axes;
+
+  std::string source_file;  ///< The file it was read from.
+  std::string base_dir;     ///< Directory relative paths are resolved against.
+  /// "file:line:col" of key paths ("scenario", "controllers[1].experiment", "axes[0].key").
+  std::map<std::string, std::string> locations;
+  /// Location of a key path, else of its closest enclosing entry, else the file name.
+  std::string Where(const std::string& key) const;
+
+  template <class A>
+  void Serialize(A* a) {
+    if constexpr (requires { a->Require("scenario"); }) {
+      a->Require("scenario");
+      a->Require("reference");
+      a->Require("controllers");
+    }
+    a->Visit("name", &name, "-", "study name and output folder (default: the file name)");
+    a->Visit("description", &description, "-", "what the study reproduces");
+    a->Visit("scenario", &scenario, "-",
+             "closed-loop base scenario (relative to the study file); [controller] replaced");
+    a->Visit("reference", &reference, "-", "reference channel r/E/Q of the tabulated step");
+    a->Visit("output", &output, "-",
+             "channel of overshoot and settling time; \"\" = x/E/Q (the true value)");
+    a->Visit("measurement", &measurement, "-",
+             "channel of the steady-state error |r - y(end)|; \"\" = y/E/Q");
+    a->Visit("display_scale", &display_scale, "-",
+             "display unit per SI unit for E_ss, IAE and plots (57.29577951308232: rad->deg)",
+             Positive());
+    a->Visit("display_unit", &display_unit, "-", "display unit name; \"\" = the SI unit");
+    a->Visit("settling_threshold", &settling_threshold, "-",
+             "settling band as a fraction of the step (MATLAB stepinfo)", Range(1e-6, 1));
+    a->VisitEnum("final_value", &final_value, {"output", "reference"},
+                 "y_final of the step info: final output sample (MATLAB) or final reference");
+    a->Visit("oscillation_band", &oscillation_band, "SI",
+             "peak-to-peak of the output over the last oscillation_window above which a run "
+             "is unstable; 0 = 5 measurement counts (or 2 % of the step if not quantised)",
+             NonNegative());
+    a->Visit("oscillation_window", &oscillation_window, "-",
+             "fraction of the run, at its end, checked for sustained oscillation",
+             {0, 1, true, false});
+    a->Visit("controllers", &controllers, "-", "the controllers compared");
+    a->Visit("axes", &axes, "-", "grid axes: scenario keys and their values");
+  }
+  void Validate() const;
+};
+
+/// Reads a study file strictly, resolves its paths against the file's directory, fills the
+/// default channels (x/E/Q, y/E/Q) and checks the referenced files exist and the tuner
+/// options parse. Throws ConfigError with file:line:col, the key, and what is allowed.
+Study LoadStudy(const std::string& path);
+/// Same from TOML text; `file` names it in messages and is the base of relative paths.
+Study ParseStudy(const std::string& text, const std::string& file);
+
+/// A study key path in TOML dotted-key syntax (bare or quoted parts:
+/// references."r/load/angle".final) as the dot-separated path `--set` takes
+/// (references.r/load/angle.final). Throws ConfigError for empty parts, unterminated quotes
+/// and quoted parts that contain a dot.
+std::string NormalizeKeyPath(const std::string& key);
+
+
+/// How one run's step response is evaluated.
+struct StudyMetricOptions {
+  std::string reference, output, measurement;  ///< Channels of the recording.
+  double step_time = 0;                        ///< s, the reference's step start.
+  double step = 0;                             ///< Step size final − initial (reference unit).
+  double settling_threshold = 0.02;
+  bool final_from_reference = false;  ///< y_final = the reference's final sample.
+  double oscillation_band = 0;        ///< SI; 0 = automatic (see Study::oscillation_band).
+  double oscillation_window = 0.25;
+  double display_scale = 1;
+};
+
+/// The numbers of one run. NaN = undefined.
+struct StudyMetrics {
+  std::string status = "ok";                                        ///< ok | diverged
+  std::string classification = "ok";                                ///< ok | unstable | not settled
+  double overshoot = std::numeric_limits<double>::quiet_NaN();      ///< % of the step.
+  double settling_time = std::numeric_limits<double>::quiet_NaN();  ///< s from the step.
+  double e_ss = std::numeric_limits<double>::quiet_NaN();  ///< |r(end) − y(end)|, display unit.
+  double iae = std::numeric_limits<double>::quiet_NaN();   ///< ∫|r − x| dt from the step,
+                                                           ///< display unit · s.
+  double peak_to_peak = std::numeric_limits<double>::quiet_NaN();  ///< Output over the window,
+                                                                   ///< display unit.
+  /// Oscillation over the window: the smaller of the largest rise and the largest fall of the
+  /// output (a drift in one direction has a small swing), display unit.
+  double swing = std::numeric_limits<double>::quiet_NaN();
+  double band = std::numeric_limits<double>::quiet_NaN();  ///< Band used, display unit.
+  double resolution = 0;  ///< Measurement resolution found (SI); 0 = not quantised.
+};
+
+/// Overshoot and settling (MATLAB stepinfo on `output`, from `step_time`), E_ss from
+/// `measurement`, IAE, and the classification over the last `oscillation_window` of the run:
+///  - unstable: `diverged`, or the output oscillates there: its peak-to-peak exceeds the band
+///    and so do both its largest rise and its largest fall (`swing`);
+///  - not settled: stable, but still drifting (peak-to-peak above the band in one direction)
+///    or the settling time is undefined (e.g. outside the band at the end, final_value =
+///    reference);
+///  - ok otherwise.
+/// Throws ConfigError if a channel is not recorded.
+StudyMetrics ComputeStudyMetrics(const Recording& rec, bool diverged,
+                                 const StudyMetricOptions& options);
+
+/// `loopbench study` options.
+struct StudyOptions {
+  std::string study_path;
+  std::vector<std::string> overrides;  ///< --set, applied to the base scenario (every point).
+  std::string out_dir = "out";
+  int jobs = 0;        ///< Parallel runs; 0 = one per core.
+  bool quiet = false;  ///< No progress lines, no table on stdout.
+};
+
+/// One row of the table: a grid point × controller.
+struct StudyRow {
+  size_t condition = 0;             ///< Index of the grid point (first axis slowest).
+  std::string condition_id;         ///< Folder name of the point.
+  std::vector<std::string> labels;  ///< Axis labels of the point.
+  std::vector<double> values;       ///< Axis values of the point.
+  std::string controller;           ///< Controller label.
+  bool ran = false;                 ///< false: the controller could not be tuned.
+  std::string folder;               ///< Run folder (relative to the study's output folder).
+  StudyMetrics metrics;
+};
+
+/// What RunStudy produced.
+struct StudyResult {
+  int exit_code = 0;           ///< 0 ok; 1 a controller could not be tuned (its rows not run).
+  std::string dir;             ///< OUT/<study name>
+  std::vector<StudyRow> rows;  ///< Condition-major, controllers in file order.
+  std::map<std::string, std::string> tune_errors;  ///< label -> why tuning failed.
+  std::string table_md;                            ///< The table.md text.
+};
+
+/// Loads the study and the base scenario (with `overrides`), loads every grid point (a
+/// configuration error stops the study before anything runs), tunes each controller once on
+/// the nominal base (in parallel), runs every point × controller on `jobs` threads, writes
+/// OUT/<name>/{tune/<label>/, runs/<point>/<label>/, table.md, table.csv, plots/, study.json,
+/// study.toml}. Output files do not depend on `jobs`. ConfigError propagates (exit 2); a
+/// tuning experiment that fails is reported and its rows are "not run" (exit_code 1).
+StudyResult RunStudy(const StudyOptions& options);
+
+}  // namespace lb

@@ -1,0 +1,8 @@
+# `loopbench study` (bench/study): strict parsing, metrics and classification, a reduced
+# two-mass grid end to end (default suite), and the full shipped Table 5 grid, which is hidden
+# from test discovery ([.][long]) and registered once here with the label `long`
+# (the default suite runs `ctest -LE long`; run it with `ctest -L long`).
+lb_add_test(study_test SOURCES study_test.cc LIBS lb_study)
+add_test(NAME study_two_mass_table5_full_grid COMMAND study_test "[long]"
+         WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+set_tests_properties(study_two_mass_table5_full_grid PROPERTIES LABELS long TIMEOUT 3600)
