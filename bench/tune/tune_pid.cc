@@ -452,7 +452,7 @@ UltimateGainResult GainSearch(const Scenario& base, const TuneLoop& loop,
     res.k_lo = k;
     if (k >= o.k_max) {
       throw ConfigError(fmt::format(
-          "tune pid: no finite ultimate gain up to k_max = {:g}: the loop stays stable (the "
+          "tune pid: no finite ultimate gain up to tune.k_max = {:g}: the loop stays stable (the "
           "last experiment, k = {:g}, decays with ratio {:.4g} per period; e.g. a plant of "
           "relative degree <= 2 without delay) — give a larger tune.k_max or use another rule",
           o.k_max, k, res.log.back().decay_ratio));

@@ -1483,3 +1483,44 @@ TEST_CASE("cli bad render options exit 2 naming the key", "[cli][render][config]
 
 }  // namespace
 }  // namespace lb
+
+namespace lb {
+namespace {
+
+TEST_CASE("cli tune nctf and tune pid: bad design inputs exit 2 naming the quantity",
+          "[cli][tune][config]") {
+  const std::string exp = kScenarioDir + "/two_mass_step_input.toml";
+  const std::string out = CaseDir("tune_bad");
+  SECTION("notch poles violating eq. (26)") {
+    const CliResult c = Cli({"tune", "nctf", exp, "--tune", "wn=28", "--tune",
+                             "notch_pole_hz=1", "--out", out});
+    INFO(c.output);
+    CHECK(c.code == 2);
+    CHECK(Contains(c.output, "notch_pole_frequency"));
+    CHECK(Contains(c.output, "alpha2"));
+  }
+  SECTION("an experiment cut before the object is at rest") {
+    const CliResult c =
+        Cli({"tune", "nctf", exp, "--tune", "wn=28", "--set", "duration=0.5", "--out", out});
+    INFO(c.output);
+    CHECK(c.code == 2);
+    CHECK(Contains(c.output, "NCT:"));
+  }
+  SECTION("an unknown design option") {
+    const CliResult c = Cli({"tune", "nctf", exp, "--tune", "omega=3", "--out", out});
+    INFO(c.output);
+    CHECK(c.code == 2);
+    CHECK(Contains(c.output, "tune.omega"));
+    CHECK(Contains(c.output, "wn_min"));
+  }
+  SECTION("a gain search that finds no oscillation below its limit") {
+    const CliResult c = Cli({"tune", "pid", kScenarioDir + "/two_mass_nctf_step.toml", "--tune",
+                             "k_max=5", "--out", out});
+    INFO(c.output);
+    CHECK(c.code == 2);
+    CHECK(Contains(c.output, "tune.k_max = 5"));
+  }
+}
+
+}  // namespace
+}  // namespace lb

@@ -175,7 +175,7 @@ TEST_CASE("gain search: 1/(s+1)^2 has no finite ultimate gain", "[tune]") {
   const Scenario s = Lti("poles = [-1.0, -1.0]\ngain = 1.0");
   UltimateGainOptions o;
   o.k_max = 500;
-  CHECK_THROWS_WITH(FindUltimateGain(s, o), Contains("no finite ultimate gain up to k_max = 500") &&
+  CHECK_THROWS_WITH(FindUltimateGain(s, o), Contains("no finite ultimate gain up to tune.k_max = 500") &&
                                                 Contains("tune.k_max"));
 }
 
