@@ -166,12 +166,23 @@ Tuned TunePid(const StudyController& c, const Scenario& base,
   return t;
 }
 
-Tuned TuneNctfController(const StudyController& c,
+/// The `--set` overrides of the model (model.*) also apply to the experiment: a variant of
+/// the plant (e.g. model.params.shaft_stiffness=0.634, the 40 Hz stage) is identified as it
+/// is controlled.
+std::vector<std::string> ModelOverrides(const std::vector<std::string>& overrides) {
+  std::vector<std::string> out;
+  for (const std::string& o : overrides) {
+    if (o.rfind("model.", 0) == 0) out.push_back(o);
+  }
+  return out;
+}
+
+Tuned TuneNctfController(const StudyController& c, const std::vector<std::string>& overrides,
                          const std::function<void(const std::string&)>& say) {
   NctfTuneOptions o;
   for (const std::string& a : c.options) SetNctfTuneOption(&o, a);
   ValidateNctfTuneOptions(o);
-  const Scenario experiment = LoadScenario(c.experiment);
+  const Scenario experiment = LoadScenario(c.experiment, ModelOverrides(overrides));
   const NctfTuneResult r = TuneNctf(experiment, o, say);
   const NctfDesign& d = r.design;
   Tuned t;
@@ -664,7 +675,7 @@ StudyResult RunStudy(const StudyOptions& opt) {
     const auto sayk = [&](const std::string& l) { say(fmt::format("  tune {}: {}", c.label, l)); };
     Tuned t;
     try {
-      t = c.tune == "pid" ? TunePid(c, base, sayk) : TuneNctfController(c, sayk);
+      t = c.tune == "pid" ? TunePid(c, base, sayk) : TuneNctfController(c, opt.overrides, sayk);
       WithController(base, t.block);  // the block installs on the base
       t.ok = true;
     } catch (const ConfigError& e) {

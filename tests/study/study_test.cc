@@ -572,6 +572,8 @@ TEST_CASE("study: the shipped two_mass_table5 grid (001 ch. 8 Table 5)", "[.][lo
   // inertias the simulated outcome depends on K_u; see the table).
   CHECK(row("J_l__5_deg", "Z-N").metrics.classification == "unstable");
   CHECK(row("J_l__5_deg", "T-L").metrics.classification == "unstable");
+  CHECK(row("2_x_J_l__5_deg", "Z-N").metrics.classification == "unstable");
+  CHECK(row("2_x_J_l__5_deg", "T-L").metrics.classification == "unstable");
   // Chapter's ranking of robustness: Z-N unstable at least as often as T-L, and the NCTF never.
   const auto unstable = [&](const std::string& label) {
     int n = 0;
@@ -584,6 +586,7 @@ TEST_CASE("study: the shipped two_mass_table5 grid (001 ch. 8 Table 5)", "[.][lo
   CHECK(unstable("T-L") >= 1);
   CHECK(unstable("NCTF") == 0);
   // Chapter: on the nominal object the NCTF positions to about the encoder resolution.
+  CHECK(row("J_l__0.5_deg", "NCTF").metrics.e_ss <= 2 * kCountDeg + 1e-9);
   CHECK(row("J_l__1_deg", "NCTF").metrics.e_ss <= 2 * kCountDeg + 1e-9);
   CHECK(row("J_l__5_deg", "NCTF").metrics.e_ss <= 2 * kCountDeg + 1e-9);
 }
