@@ -41,6 +41,7 @@ std::vector<std::pair<std::string, TuneFieldPtr>> OptionFields(NctfTuneOptions* 
           {"wn_min", &o->wn_min},
           {"wn_max", &o->wn_max},
           {"wn_points", &o->wn_points},
+          {"max_overshoot", &o->max_overshoot},
           {"probe", &o->probe},
           {"probe_steps", &o->probe_steps},
           {"probe_duration", &o->probe_duration},
@@ -262,6 +263,7 @@ void ValidateNctfTuneOptions(const NctfTuneOptions& o) {
     }
     if (o.wn_points < 1 || o.wn_points > 100) bad("wn_points", o.wn_points, "1 ... 100");
   }
+  if (!(o.max_overshoot >= 0)) bad("max_overshoot", o.max_overshoot, ">= 0 %");
   if (o.probe != "closed_loop" && o.probe != "linear") {
     throw ConfigError("tune.probe = '" + o.probe + "': expected closed_loop or linear");
   }
@@ -423,12 +425,14 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
     }
   }
   int best = -1;
-  // Preference: settled at the target (within one and a half counts, or 2 % of the step),
-  // then settled elsewhere, then the rest; within each, the fastest settling (else least IAE).
+  // Preference: settled at the target (within one and a half counts, or 2 % of the step) with
+  // at most max_overshoot, then settled at the target, then settled elsewhere, then the rest;
+  // within each, the fastest worst-case settling (else the least IAE).
   const double at_target = std::max(1.5 * r.resolution, 0.02 * SmallestStep(o));
   const auto score = [&](const NctfWnCandidate& c) {
-    if (!std::isfinite(c.settling_time)) return 2e9 + c.iae;
-    return (c.final_error <= at_target ? 0 : 1e9) + c.settling_time;
+    if (!std::isfinite(c.settling_time)) return 3e9 + c.iae;
+    if (!(c.final_error <= at_target)) return 2e9 + c.settling_time;
+    return (c.overshoot <= o.max_overshoot ? 0 : 1e9) + c.settling_time;
   };
   for (double wn : wns) {
     NctfWnCandidate c;

@@ -32,11 +32,14 @@ struct NctfTuneOptions {
   double notch_pole_zeta = 0.9;  ///< ζ_o.
   double margin = 0.4;           ///< ζ = margin · ζ_prac(ω_n) (chapter: 40 %).
   /// ω_n (rad/s); 0 = search: ζ_prac is found at wn_points values from wn_min to wn_max
-  /// (geometric) and the ω_n whose design settles fastest on the probe step is chosen.
+  /// (geometric) and the ω_n whose design is best on the probe steps is chosen (max_overshoot).
   double wn = 0;
   double wn_min = 5;
   double wn_max = 160;
   int wn_points = 11;
+  /// The search prefers designs whose probe steps all end at the target (within 1.5 counts or
+  /// 2 % of the smallest step) with at most this overshoot (%), then the fastest settling.
+  double max_overshoot = 5;
 
   // The practical stability probe: closed-loop runs of `nctf` on the scenario's plant.
   std::string probe = "closed_loop";  ///< closed_loop | linear (LinearStabilityProbe).
