@@ -137,6 +137,7 @@ struct Figure {
   std::string title, x_label, y_label;  // Unescaped.
   double x0 = 0, x1 = 1, y0 = 0, y1 = 1;  // World window (log10 x on a log axis).
   bool log_x = false;
+  bool log_y = false;
   std::vector<FigureSeries> series;
 };
 
@@ -182,10 +183,10 @@ void DrawFigure(const Figure& fig, const std::string& device, const std::string&
   plwind(fig.x0, fig.x1, fig.y0, fig.y1);
   plcol0(kGrid);
   plwidth(1);
-  plbox(fig.log_x ? "gl" : "g", 0, 0, "g", 0, 0);
+  plbox(fig.log_x ? "gl" : "g", 0, 0, fig.log_y ? "gl" : "g", 0, 0);
   plcol0(kInk);
   plwidth(1.2);
-  plbox(fig.log_x ? "bcnstl" : "bcnst", 0, 0, "bcnstv", 0, 0);
+  plbox(fig.log_x ? "bcnstl" : "bcnst", 0, 0, fig.log_y ? "bcnstvl" : "bcnstv", 0, 0);
   pllab(Escape(fig.x_label).c_str(), Escape(fig.y_label).c_str(), "");
   plschr(0, 1.1);
   plmtex("t", 3.4 + 1.9 * (legend_rows - 1), 0.0, 0.0, Escape(fig.title).c_str());
@@ -283,6 +284,7 @@ Figure XyFigure(const XyPlot& plot, const std::string& id, const PlotOptions& o)
   fig.x_label = plot.x_label;
   fig.y_label = plot.y_label;
   fig.log_x = plot.log_x;
+  fig.log_y = plot.log_y;
   const double inf = std::numeric_limits<double>::infinity();
   double x_lo = inf, x_hi = -inf, y_lo = inf, y_hi = -inf;
   for (size_t i = 0; i < plot.series.size(); ++i) {
@@ -297,7 +299,10 @@ Figure XyFigure(const XyPlot& plot, const std::string& id, const PlotOptions& o)
       const double v = xy.x[k];
       return !plot.log_x ? v : v > 0 ? std::log10(v) : std::numeric_limits<double>::quiet_NaN();
     };
-    auto y = [&](size_t k) { return xy.y[k]; };
+    auto y = [&](size_t k) {
+      const double v = xy.y[k];
+      return !plot.log_y ? v : v > 0 ? std::log10(v) : std::numeric_limits<double>::quiet_NaN();
+    };
     for (size_t k = 0; k < xy.x.size(); ++k) {
       const double xv = x(k), yv = y(k);
       if (!std::isfinite(xv) || !std::isfinite(yv)) continue;
@@ -316,12 +321,13 @@ Figure XyFigure(const XyPlot& plot, const std::string& id, const PlotOptions& o)
   }
   if (!(x_lo <= x_hi)) {
     throw std::invalid_argument(fmt::format("XY plot '{}': no series has a finite point{}", id,
-                                            plot.log_x ? " with x > 0 (log x axis)" : ""));
+                                            plot.log_x || plot.log_y ? " with positive values on its log axes" : ""));
   }
   PaddedNiceRange(x_lo, x_hi, 8, &fig.x0, &fig.x1);
-  if (std::isfinite(plot.y_min) && std::isfinite(plot.y_max) && plot.y_min < plot.y_max) {
-    fig.y0 = plot.y_min;
-    fig.y1 = plot.y_max;
+  if (std::isfinite(plot.y_min) && std::isfinite(plot.y_max) && plot.y_min < plot.y_max &&
+      (!plot.log_y || plot.y_min > 0)) {
+    fig.y0 = plot.log_y ? std::log10(plot.y_min) : plot.y_min;
+    fig.y1 = plot.log_y ? std::log10(plot.y_max) : plot.y_max;
   } else {
     PaddedNiceRange(y_lo, y_hi, 6, &fig.y0, &fig.y1);
   }

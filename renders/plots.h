@@ -59,6 +59,7 @@ struct XyPlot {
   std::string y_label;
   std::vector<XySeries> series;  ///< Drawn in order, colours PaletteColor(0), (1), ...
   bool log_x = false;            ///< Logarithmic x axis (positive x only).
+  bool log_y = false;            ///< Logarithmic y axis (positive y only).
   /// Fixed y range (y_min < y_max, both finite): the axes show only it and lines leaving it
   /// are clipped at the frame (e.g. an unstable response among stable ones). Default: the
   /// finite data, padded 5 % and rounded.

@@ -278,13 +278,21 @@ std::string TableMd(const Study& study, const std::vector<Condition>& points,
   if (!study.description.empty()) md += study.description + "\n\n";
   md += fmt::format(
       "Base scenario `{}` ({}), {} conditions x {} controllers. Overshoot and {:g} % settling "
-      "time (MATLAB stepinfo, from the step of `{}`) of `{}`; E_ss = |r - y(end)| of `{}` in "
-      "{}. *unstable*: the run diverged or `{}` still oscillates over the last {:g} % of the "
+      "time{} (MATLAB stepinfo, from the step of `{}`, relative to {}) of `{}`; E_ss = |r - "
+      "y(end)| of `{}` in {}. *unstable*: the run diverged or `{}` still oscillates over the last {:g} % of the "
       "run (peak-to-peak, largest rise and largest fall all above the band, {}); *not "
       "settled*: stable, but still drifting there, without a settling time, or stopped short "
       "of half the step.\n\n",
       base_name, study.scenario, points.size(), study.controllers.size(),
-      100 * study.settling_threshold, study.reference, study.output, study.measurement, unit,
+      100 * study.settling_threshold,
+      study.settling_band_min > 0
+          ? fmt::format(" (band at least {:.3g} {})",
+                        study.settling_band_min * study.display_scale, unit)
+          : std::string(),
+      study.reference,
+      study.final_value == "reference" ? "the reference's final value"
+                                       : "the output's final value",
+      study.output, study.measurement, unit,
       study.output, 100 * study.oscillation_window, band_text);
   md += "|";
   for (const StudyAxis& a : study.axes) {
@@ -491,7 +499,10 @@ StudyMetrics ComputeStudyMetrics(const Recording& rec, bool diverged, const Stud
     if (o.step_time < t.back()) {
       StepInfoOptions so;
       so.step_time = o.step_time;
-      so.settling_threshold = o.settling_threshold;
+      so.settling_threshold =
+          std::abs(o.step) > 0
+              ? std::min(1.0, std::max(o.settling_threshold, o.settling_band_min / std::abs(o.step)))
+              : o.settling_threshold;
       if (o.final_from_reference) so.y_final = r.back();
       try {
         const StepInfo info = ComputeStepInfo(t, x, so);
@@ -749,6 +760,7 @@ StudyResult RunStudy(const StudyOptions& opt) {
     mo.step_time = step.start;
     mo.step = step.final - step.initial;
     mo.settling_threshold = study.settling_threshold;
+    mo.settling_band_min = study.settling_band_min;
     mo.final_from_reference = study.final_value == "reference";
     mo.oscillation_band = study.oscillation_band;
     mo.oscillation_window = study.oscillation_window;
@@ -895,6 +907,7 @@ StudyResult RunStudy(const StudyOptions& opt) {
                 {"band", unit}};
   j["display_scale"] = study.display_scale;
   j["settling_threshold"] = study.settling_threshold;
+  j["settling_band_min"] = study.settling_band_min;
   j["final_value"] = study.final_value;
   j["oscillation_band"] = study.oscillation_band;
   j["oscillation_window"] = study.oscillation_window;

@@ -94,6 +94,10 @@ struct Study {
   double display_scale = 1;          ///< Display unit per SI unit (57.2958 for rad -> deg).
   std::string display_unit;          ///< e.g. "deg"; "" = the SI unit of the channel.
   double settling_threshold = 0.02;  ///< Settling band, fraction of the step.
+  /// Smallest half-width of the settling band (output unit, SI): the band is
+  /// max(settling_threshold · |step|, settling_band_min), e.g. 1.5 encoder counts so that a
+  /// 0.5 degree step is not held to 2 % = 0.01 degree, below the sensor's resolution.
+  double settling_band_min = 0;
   /// y_final of the step info: "output" (the final output sample, MATLAB stepinfo) or
   /// "reference" (the reference's final value, i.e. stepinfo(y, t, r_final)).
   std::string final_value = "output";
@@ -134,6 +138,9 @@ struct Study {
     a->Visit("display_unit", &display_unit, "-", "display unit name; \"\" = the SI unit");
     a->Visit("settling_threshold", &settling_threshold, "-",
              "settling band as a fraction of the step (MATLAB stepinfo)", Range(1e-6, 1));
+    a->Visit("settling_band_min", &settling_band_min, "SI",
+             "smallest settling band half-width; band = max(settling_threshold*|step|, this)",
+             NonNegative());
     a->VisitEnum("final_value", &final_value, {"output", "reference"},
                  "y_final of the step info: final output sample (MATLAB) or final reference");
     a->Visit("oscillation_band", &oscillation_band, "SI",
@@ -169,6 +176,7 @@ struct StudyMetricOptions {
   double step_time = 0;                        ///< s, the reference's step start.
   double step = 0;                             ///< Step size final − initial (reference unit).
   double settling_threshold = 0.02;
+  double settling_band_min = 0;       ///< SI (see Study::settling_band_min).
   bool final_from_reference = false;  ///< y_final = the reference's final sample.
   double oscillation_band = 0;        ///< SI; 0 = automatic (see Study::oscillation_band).
   double oscillation_window = 0.25;

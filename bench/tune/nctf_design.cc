@@ -398,11 +398,20 @@ PiDesign PracticalPiDesign(double alpha2, double k, double wn, const StabilityPr
   d.zeta_min = range.zeta_min;
   d.zeta_prac = range.zeta_prac;
   d.zeta = margin * d.zeta_prac;
-  if (d.zeta < d.zeta_min || !stable(d.zeta, wn)) {
+  if (d.zeta < d.zeta_min) {
     *failure = fmt::format(
         "PI design: zeta = margin * zeta_prac = {:g} * {:g} = {:g} is not stable at wn = {:g} "
-        "rad/s (stable from zeta = {:g}: below it the PI is integral-dominated, seed line "
-        "3600); choose a smaller wn or a larger margin",
+        "rad/s (stable from zeta = {:g}: below it the PI is integral-dominated, seed 001 ch. 8 "
+        "line 3600); choose a smaller wn or a larger margin",
+        margin, d.zeta_prac, d.zeta, wn, d.zeta_min);
+    return d;
+  }
+  if (!stable(d.zeta, wn)) {
+    *failure = fmt::format(
+        "PI design: zeta = margin * zeta_prac = {:g} * {:g} = {:g} is not stable at wn = {:g} "
+        "rad/s although it lies between the stable ends zeta_min = {:g} and zeta_prac: the "
+        "stable zeta at this wn are not one interval (friction, quantisation); choose "
+        "another wn or margin",
         margin, d.zeta_prac, d.zeta, wn, d.zeta_min);
     return d;
   }

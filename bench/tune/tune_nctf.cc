@@ -340,6 +340,14 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
     if (progress) progress(line);
   };
   const std::string where = Where(exp);
+  if (exp.controller.type != "open_loop") {
+    throw ConfigError(fmt::format(
+        "tune nctf on {}: controller.type = '{}': the scenario must be the open-loop "
+        "stepwise-input experiment (an open_loop controller driving the command with a pulse "
+        "and recording until the object is at rest, e.g. bench/scenarios/"
+        "two_mass_step_input.toml); the closed-loop scenario takes the block it writes",
+        where, exp.controller.type));
+  }
   NctfTuneResult r;
   // Step (i): the open-loop stepwise-input experiment.
   const RunResult run = RunScenario(exp, "");
@@ -370,8 +378,8 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
   r.resolution = EstimateResolution(r.experiment.angle);
   r.stable_band = o.stable_band > 0 ? o.stable_band
                                     : std::max(5 * r.resolution, 0.02 * SmallestStep(o));
-  say(fmt::format("experiment: {} samples, {} under u_r = {:g} ({}), angle {}{}, rate {}",
-                  rec.rows(), where, r.u_r, r.command, r.angle,
+  say(fmt::format("experiment {}: {} samples, u_r = {:g} on {}, angle {}{}, rate {}", where,
+                  rec.rows(), r.u_r, r.command, r.angle,
                   r.resolution > 0 ? fmt::format(" (resolution {:.4g} rad)", r.resolution) : "",
                   r.rate.empty() ? "backward difference" : r.rate));
 
@@ -390,7 +398,12 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
   try {
     design = DesignNctfObject(r.experiment, d);
   } catch (const ConfigError& e) {
-    throw ConfigError(fmt::format("tune nctf on {}: {}", where, e.what()));
+    const std::string what = e.what();
+    throw ConfigError(fmt::format(
+        "tune nctf on {}: {}{}", where, what,
+        what.find("notch_pole") != std::string::npos
+            ? " (the options are tune.notch_pole_hz and tune.notch_pole_zeta)"
+            : ""));
   }
   say(fmt::format(
       "resonance {:.4g} Hz, M = {}, NCT: h = {:.5g} rad/s, m = {:.5g} 1/s (alpha2 = {:.5g}), "
@@ -463,8 +476,8 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
       c.message = e.what();
     }
     say(c.ok ? fmt::format("omega_n = {:<8.4g} zeta_prac = {:<9.4g} (stable from {:.3g}) zeta = "
-                           "{:<8.4g} kp = {:<9.4g} ki = {:<9.4g} settling {:.4g} s, overshoot "
-                           "{:.3g} %, |e_end| {:.3g} rad",
+                           "{:<8.4g} kp = {:<9.4g} ki = {:<9.4g} worst of the steps: settling "
+                           "{:.4g} s, overshoot {:.3g} %, |e_end| {:.3g} rad",
                            c.wn, c.zeta_prac, c.zeta_min, c.zeta, c.kp, c.ki, c.settling_time,
                            c.overshoot, c.final_error)
              : fmt::format("omega_n = {:<8.4g} no design: {}", c.wn, c.message));
@@ -592,8 +605,11 @@ int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>
     XyPlot ps{title + ": practical stability limit (Fig. 7)", "omega_n (rad/s)", "zeta",
               {{"zeta_prac (stable below)", {}, {}},
                {"zeta_min (stable above)", {}, {}, true},
-               {fmt::format("{:g} zeta_prac", options.margin), {}, {}, false, true}},
+               {fmt::format("{:g} zeta_prac, stable", options.margin), {}, {}, false, true},
+               {fmt::format("chosen: omega_n = {:.4g}, zeta = {:.3g}", d.pi.wn, d.pi.zeta),
+                {d.pi.wn}, {d.pi.zeta}, false, true}},
               true};
+    ps.log_y = true;
     for (const NctfWnCandidate& c : r.candidates) {
       if (!(c.zeta_prac > 0)) continue;
       ps.series[0].x.push_back(c.wn);

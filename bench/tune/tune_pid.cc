@@ -442,8 +442,12 @@ UltimateGainResult GainSearch(const Scenario& base, const TuneLoop& loop,
             k, x.decay_ratio,
             x.classification == "sustained"
                 ? "; it barely grows, as a plant with two integrators (an undamped inertia) "
-                  "does at every gain, and then there is no ultimate gain to find"
-                : ""));
+                  "does at every gain (then there is no ultimate gain to find), or it is a "
+                  "limit cycle of a nonlinearity such as sensor quantisation that no gain "
+                  "removes"
+                : x.classification == "saturated"
+                    ? "; the oscillation is held at the command's limit"
+                    : ""));
       }
       res.k_hi = k;
       break;

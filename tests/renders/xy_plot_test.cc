@@ -271,3 +271,47 @@ TEST_CASE("XY plot: a directory that cannot be created is a RenderError",
 
 }  // namespace
 }  // namespace lb
+
+namespace lb {
+namespace {
+
+TEST_CASE("XY plot: log y axis and a fixed y range", "[renders][plots][xy]") {
+  test::TempDir dir("xy_log_y");
+  // A decade-spanning curve: on a log y axis it fills the height; non-positive y is left out.
+  XyPlot plot;
+  plot.title = "log y";
+  plot.x_label = "x";
+  plot.y_label = "y";
+  plot.log_y = true;
+  XySeries curve{"10^x", {}, {}};
+  for (int k = 0; k <= 100; ++k) {
+    curve.x.push_back(k / 25.0);
+    curve.y.push_back(std::pow(10.0, k / 25.0));
+  }
+  curve.x.push_back(5);
+  curve.y.push_back(-1);  // no place on a log axis
+  plot.series = {curve};
+  std::vector<std::string> files;
+  if (!WriteOrSkip(plot, dir.path(), "log_y", &files)) return;
+  const Image img = CheckFiles(files, dir.path(), "log_y");
+  CHECK(RowSpan(img, PaletteColor(0)) > img.height / 2);
+  // The same on a linear axis: the exponential hugs the bottom for most of x, but its span
+  // still reaches the top; a fixed range [0, 10] clips it to the lower part of the curve.
+  plot.log_y = false;
+  plot.series[0].x.pop_back();
+  plot.series[0].y.pop_back();
+  plot.y_min = 0;
+  plot.y_max = 10;
+  if (!WriteOrSkip(plot, dir.path(), "fixed", &files)) return;
+  const Image fixed = CheckFiles(files, dir.path(), "fixed");
+  CHECK(RowSpan(fixed, PaletteColor(0)) > fixed.height / 2);
+  // Everything non-positive on a log axis: nothing to draw.
+  XyPlot empty = plot;
+  empty.log_y = true;
+  empty.y_min = empty.y_max = std::numeric_limits<double>::quiet_NaN();
+  for (double& v : empty.series[0].y) v = -v;
+  CHECK_THROWS_AS(WriteXyPlot(empty, dir.path(), "none"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace lb
