@@ -241,6 +241,56 @@ ProbeSet RunProbeSet(const Scenario& exp, const NctfTuneResult& r, const std::st
   return set;
 }
 
+/// tune.json up to the candidates (also written when no design is found).
+nlohmann::ordered_json TuneJson(const Scenario& exp, const NctfTuneOptions& options,
+                                const NctfTuneResult& r) {
+  const NctfDesign& d = r.design;
+  using nlohmann::ordered_json;
+  auto num = [](double x) -> ordered_json { return std::isfinite(x) ? ordered_json(x) : nullptr; };
+  nlohmann::ordered_json j;
+  j["scenario"] = exp.name;
+  j["file"] = exp.source_file;
+  j["channels"] = {{"angle", r.angle}, {"rate", r.rate}, {"command", r.command}};
+  j["u_r"] = num(r.u_r);
+  j["resolution"] = num(r.resolution);
+  j["resonance_hz"] = num(d.resonance_hz);
+  j["average_window"] = d.average_window;
+  j["nct"] = {{"h", num(d.nct.h)},         {"m", num(d.nct.m)},
+              {"alpha2", num(d.alpha2)},   {"e_max", num(d.nct.e_max)},
+              {"k", num(d.k)},             {"t_peak", num(d.nct.t_peak)},
+              {"t_rest", num(d.nct.t_rest)}, {"final_angle", num(d.nct.final_angle)},
+              {"direction", d.nct.direction}};
+  if (d.has_notch) {
+    j["notch"] = {{"zero_hz", num(d.notch.wf / (2 * std::numbers::pi))},
+                  {"zeta_f", num(d.notch.zeta_f)},
+                  {"pole_hz", num(d.notch.wo / (2 * std::numbers::pi))},
+                  {"zeta_o", num(d.notch.zeta_o)},
+                  {"kdc", num(d.notch.Kdc())}};
+  }
+  j["probe"] = {{"type", options.probe},
+                {"steps", options.probe_steps},
+                {"duration", num(options.probe_duration)},
+                {"stable_band", num(r.stable_band)},
+                {"runs", r.probes}};
+  ordered_json cands = ordered_json::array();
+  for (const NctfWnCandidate& c : r.candidates) {
+    cands.push_back({{"wn", num(c.wn)},
+                     {"ok", c.ok},
+                     {"message", c.message},
+                     {"zeta_prac", num(c.zeta_prac)},
+                     {"zeta_min", num(c.zeta_min)},
+                     {"zeta", num(c.zeta)},
+                     {"kp", num(c.kp)},
+                     {"ki", num(c.ki)},
+                     {"settling_time", num(c.settling_time)},
+                     {"overshoot", num(c.overshoot)},
+                     {"final_error", num(c.final_error)},
+                     {"iae", num(c.iae)}});
+  }
+  j["candidates"] = std::move(cands);
+  return j;
+}
+
 }  // namespace
 
 void SetNctfTuneOption(NctfTuneOptions* options, const std::string& assignment) {
@@ -334,7 +384,7 @@ Scenario NctfClosedLoopScenario(const Scenario& exp, const NctfTuneResult& r,
 }
 
 NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
-                        const NctfTuneProgress& progress) {
+                        const NctfTuneProgress& progress, NctfTuneResult* partial) {
   ValidateNctfTuneOptions(o);
   const auto say = [&](const std::string& line) {
     if (progress) progress(line);
@@ -487,6 +537,10 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
     }
   }
   if (best < 0) {
+    if (partial) {
+      r.design = design;
+      *partial = r;
+    }
     throw ConfigError(
         o.wn > 0
             ? fmt::format("tune nctf on {}: no stable design at tune.wn = {:g}: {}", where, o.wn,
@@ -527,15 +581,29 @@ int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>
              options.wn > 0 ? fmt::format("omega_n = {:g} rad/s", options.wn)
                             : fmt::format("omega_n search {:g} ... {:g} rad/s ({} points)",
                                           options.wn_min, options.wn_max, options.wn_points));
-  const NctfTuneResult r =
-      TuneNctf(exp, options, [](const std::string& line) { fmt::print("  {}\n", line); });
+  const std::string dir = out_dir + "/" + exp.name + "/tune_nctf";
+  NctfTuneResult r;
+  NctfTuneResult partial;
+  try {
+    r = TuneNctf(exp, options, [](const std::string& line) { fmt::print("  {}\n", line); },
+                 &partial);
+  } catch (const ConfigError& e) {
+    // No stable design: keep what the search measured (every candidate and why it failed).
+    if (!partial.candidates.empty()) {
+      fs::create_directories(dir);
+      nlohmann::ordered_json j = TuneJson(exp, options, partial);
+      j["error"] = e.what();
+      WriteFileAtomically(dir + "/tune.json", j.dump(2) + "\n");
+      fmt::print("  the search is in {}/tune.json\n", dir);
+    }
+    throw;
+  }
   const NctfDesign& d = r.design;
   fmt::print("  chosen omega_n = {:.4g} rad/s, zeta = {:.4g} ({:g} x zeta_prac {:.4g}): kp = "
              "{:.5g}, ki = {:.5g} ({} closed-loop probes)\n",
              d.pi.wn, d.pi.zeta, d.pi.margin, d.pi.zeta_prac, d.pi.gains.kp, d.pi.gains.ki,
              r.probes);
 
-  const std::string dir = out_dir + "/" + exp.name + "/tune_nctf";
   fs::create_directories(dir);
   WriteFileAtomically(dir + "/controller.toml", r.controller_toml);
   std::string csv = "error_rad,rate_rad_per_s\n";
@@ -637,47 +705,7 @@ int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>
 
   using nlohmann::ordered_json;
   auto num = [](double x) -> ordered_json { return std::isfinite(x) ? ordered_json(x) : nullptr; };
-  ordered_json j;
-  j["scenario"] = exp.name;
-  j["file"] = exp.source_file;
-  j["channels"] = {{"angle", r.angle}, {"rate", r.rate}, {"command", r.command}};
-  j["u_r"] = num(r.u_r);
-  j["resolution"] = num(r.resolution);
-  j["resonance_hz"] = num(d.resonance_hz);
-  j["average_window"] = d.average_window;
-  j["nct"] = {{"h", num(d.nct.h)},         {"m", num(d.nct.m)},
-              {"alpha2", num(d.alpha2)},   {"e_max", num(d.nct.e_max)},
-              {"k", num(d.k)},             {"t_peak", num(d.nct.t_peak)},
-              {"t_rest", num(d.nct.t_rest)}, {"final_angle", num(d.nct.final_angle)},
-              {"direction", d.nct.direction}};
-  if (d.has_notch) {
-    j["notch"] = {{"zero_hz", num(d.notch.wf / (2 * std::numbers::pi))},
-                  {"zeta_f", num(d.notch.zeta_f)},
-                  {"pole_hz", num(d.notch.wo / (2 * std::numbers::pi))},
-                  {"zeta_o", num(d.notch.zeta_o)},
-                  {"kdc", num(d.notch.Kdc())}};
-  }
-  j["probe"] = {{"type", options.probe},
-                {"steps", options.probe_steps},
-                {"duration", num(options.probe_duration)},
-                {"stable_band", num(r.stable_band)},
-                {"runs", r.probes}};
-  ordered_json cands = ordered_json::array();
-  for (const NctfWnCandidate& c : r.candidates) {
-    cands.push_back({{"wn", num(c.wn)},
-                     {"ok", c.ok},
-                     {"message", c.message},
-                     {"zeta_prac", num(c.zeta_prac)},
-                     {"zeta_min", num(c.zeta_min)},
-                     {"zeta", num(c.zeta)},
-                     {"kp", num(c.kp)},
-                     {"ki", num(c.ki)},
-                     {"settling_time", num(c.settling_time)},
-                     {"overshoot", num(c.overshoot)},
-                     {"final_error", num(c.final_error)},
-                     {"iae", num(c.iae)}});
-  }
-  j["candidates"] = std::move(cands);
+  ordered_json j = TuneJson(exp, options, r);
   j["design"] = {{"wn", num(d.pi.wn)},       {"zeta_prac", num(d.pi.zeta_prac)},
                  {"margin", num(d.pi.margin)}, {"zeta", num(d.pi.zeta)},
                  {"kp", num(d.pi.gains.kp)}, {"ki", num(d.pi.gains.ki)}};

@@ -100,8 +100,11 @@ using NctfTuneProgress = std::function<void(const std::string&)>;
 /// controller block. Throws ConfigError naming the quantity and its value (no command or
 /// angle, a zero input, an experiment that never decelerates or does not end at rest, eq. 26,
 /// no stable design at any ω_n, ...).
+/// If no ω_n gives a stable design and `partial` is given, it receives what was found (channels,
+/// experiment, the design without PI, every candidate) before the ConfigError.
 NctfTuneResult TuneNctf(const Scenario& experiment, const NctfTuneOptions& options,
-                        const NctfTuneProgress& progress = nullptr);
+                        const NctfTuneProgress& progress = nullptr,
+                        NctfTuneResult* partial = nullptr);
 
 /// The closed-loop scenario of the probes and the verification runs: the experiment's model,
 /// physics, seed and controller period/latency, `controller_toml` as controller, the
@@ -112,7 +115,8 @@ Scenario NctfClosedLoopScenario(const Scenario& experiment, const NctfTuneResult
 
 /// The CLI entry of `loopbench tune nctf`: loads the scenario (with `--set` overrides), runs
 /// TuneNctf (printing the ω_n search), writes OUT/<scenario>/tune_nctf/{controller.toml,
-/// nct.csv, tune.json, experiment/, verify/step_<k>/ (one per probe step), plots/}. Returns 0,
+/// nct.csv, tune.json, experiment/, verify/step_<k>/ (one per probe step), plots/}; without a
+/// stable design only tune.json (with "error") before the ConfigError. Returns 0,
 /// or 1 if a verification run diverges or is not stable; ConfigError propagates (exit 2).
 int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>& overrides,
                 const NctfTuneOptions& options, const std::string& out_dir);

@@ -216,7 +216,14 @@ TEST_CASE("tune nctf: bad design inputs end with a message naming the quantity a
   SECTION("no stable design at the given omega_n") {
     NctfTuneOptions o = fast;
     o.wn = 400;
-    CHECK_THROWS_WITH(TuneNctf(LoadScenario(exp), o), Contains("tune.wn = 400"));
+    NctfTuneResult partial;
+    CHECK_THROWS_WITH(TuneNctf(LoadScenario(exp), o, nullptr, &partial),
+                      Contains("tune.wn = 400"));
+    // What the search found is kept for the report.
+    REQUIRE(partial.candidates.size() == 1);
+    CHECK_FALSE(partial.candidates[0].ok);
+    CHECK_THAT(partial.candidates[0].message, Contains("no stable zeta"));
+    CHECK(partial.design.nct.h > 0);
   }
   SECTION("options") {
     NctfTuneOptions o;
