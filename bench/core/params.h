@@ -160,6 +160,11 @@ class TomlReader {
     if constexpr (HasValidate<T>) {
       try {
         value->Validate();
+      } catch (const KeyError& e) {
+        // At the key's own location when it is in the table.
+        const toml::node_view<const toml::node> node = table.at_path(e.key());
+        throw ConfigError(WhereIs(file, node ? node.node()->source() : table.source()) + ": " +
+                          (path.empty() ? std::string() : "in [" + path + "]: ") + e.what());
       } catch (const ConfigError& e) {
         throw ConfigError(WhereIs(file, table.source()) + ": " +
                           (path.empty() ? std::string() : "in [" + path + "]: ") + e.what());

@@ -394,18 +394,21 @@ void Study::Validate() const {
     throw ConfigError("controllers: give at least one [[controllers]] entry");
   }
   std::set<std::string> labels;
-  for (const StudyController& c : controllers) {
+  for (size_t i = 0; i < controllers.size(); ++i) {
+    const StudyController& c = controllers[i];
     if (!labels.insert(PathComponent(c.label)).second) {
-      throw ConfigError(fmt::format(
+      throw KeyError(fmt::format("controllers[{}].label", i), fmt::format(
           "controllers: label '{}' is not unique (as a folder name: {}); labels name the rows "
           "and the folders",
           c.label, PathComponent(c.label)));
     }
   }
   std::set<std::string> keys;
-  for (const StudyAxis& a : axes) {
+  for (size_t i = 0; i < axes.size(); ++i) {
+    const StudyAxis& a = axes[i];
     if (!keys.insert(NormalizeKeyPath(a.key)).second) {
-      throw ConfigError(fmt::format("axes: key '{}' appears twice", a.key));
+      throw KeyError(fmt::format("axes[{}].key", i),
+                     fmt::format("axes: key '{}' appears twice", a.key));
     }
   }
   const auto check_role = [](const char* key, const std::string& name, const char* roles) {
@@ -413,8 +416,8 @@ void Study::Validate() const {
     const ChannelName c = SplitChannelName(name);
     if (c.element.empty() || c.quantity.empty() ||
         std::string(roles).find(c.role) == std::string::npos || c.role.size() != 1) {
-      throw ConfigError(
-          fmt::format("{} = '{}': expected a channel name <role>/<element>/"
+      throw KeyError(
+          key, fmt::format("{} = '{}': expected a channel name <role>/<element>/"
                       "<quantity> with role {} (e.g. {}/load/angle)",
                       key, name, roles, std::string(1, roles[0])));
     }

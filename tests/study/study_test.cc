@@ -4,6 +4,7 @@
 
 #include "bench/study/study.h"
 
+#include <algorithm>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -220,6 +221,15 @@ values = [0.01, 0.02]
                             file);
                }),
                Catch::Contains("label 'P' is not unique"));
+    // ... placed at the second label's line, not at the file's start.
+    {
+      const std::string text = Header() +
+                               "[[controllers]]\nlabel = \"P\"\n[[controllers]]\nlabel = "
+                               "\"P\"\nrule = \"tl\"\n";
+      const int line = 1 + static_cast<int>(std::count(text.begin(), text.end(), '\n')) - 2;
+      CHECK_THAT(ErrorOf([&] { ParseStudy(text, file); }),
+                 Catch::Contains(file + ":" + std::to_string(line) + ":"));
+    }
     CHECK_THAT(ErrorOf([&] {
                  ParseStudy(Header() +
                                 "[[controllers]]\nlabel = \"P\"\n[[axes]]\nkey = "
@@ -233,7 +243,7 @@ values = [0.01, 0.02]
                          "\"\nreference = \"y/load/angle\"\n[[controllers]]\nlabel = \"P\"\n",
                      file);
                }),
-               Catch::Contains("role r"));
+               Catch::Contains("role r") && Catch::Contains(file + ":2:"));
     CHECK_THAT(ErrorOf([&] { ParseStudy("name = [\n", file); }),
                Catch::Contains("TOML syntax error"));
   }
