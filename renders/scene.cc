@@ -370,20 +370,7 @@ void SceneRenderer::DrawStill(RenderTarget* target) {
   }
   SetFrameUniforms();
   const std::vector<Pose> none;
-  if (casts_shadows()) {
-    glUniform1i(p.b_mode, 1);
-    glUniform4f(p.b_color, 0.10f, 0.11f, 0.14f, 0.20f);
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-    glEnable(GL_STENCIL_TEST);
-    glStencilFunc(GL_EQUAL, 0, 0xFF);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-    glDepthMask(GL_FALSE);
-    DrawItems(none, view_proj * shadow_matrix_, true, false);
-    glDepthMask(GL_TRUE);
-    glDisable(GL_STENCIL_TEST);
-    glDisable(GL_BLEND);
-  }
+  if (casts_shadows()) DrawShadows(none, view_proj, false);
   glUniform1i(p.b_mode, style_.lighting ? 0 : 1);
   DrawItems(none, view_proj, false, false);
   glBindVertexArray(0);
@@ -421,6 +408,25 @@ PixelRect SceneRenderer::DirtyRect(const std::vector<Pose>& poses, int w, int h)
   return PixelRect{ix0, iy0, ix1 - ix0, iy1 - iy0};
 }
 
+void SceneRenderer::DrawShadows(const std::vector<Pose>& poses, const Eigen::Matrix4d& view_proj,
+                                bool moving) {
+  // Planar shadows on the ground; the stencil lets every ground pixel darken once however many
+  // shadows overlap.
+  const Programs& p = *programs_;
+  glUniform1i(p.b_mode, 1);
+  glUniform4f(p.b_color, 0.10f, 0.11f, 0.14f, 0.20f);
+  glEnable(GL_BLEND);
+  glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
+  glEnable(GL_STENCIL_TEST);
+  glStencilFunc(GL_EQUAL, 0, 0xFF);
+  glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
+  glDepthMask(GL_FALSE);
+  DrawItems(poses, view_proj * shadow_matrix_, true, moving);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_STENCIL_TEST);
+  glDisable(GL_BLEND);
+}
+
 void SceneRenderer::DrawMoving(const std::vector<Pose>& poses, double aspect, bool shadows,
                                bool bodies) {
   const Programs& p = *programs_;
@@ -430,21 +436,7 @@ void SceneRenderer::DrawMoving(const std::vector<Pose>& poses, double aspect, bo
   glDepthMask(GL_TRUE);
   glDisable(GL_CULL_FACE);
   SetFrameUniforms();
-  if (shadows && casts_shadows()) {
-    // The stencil lets every ground pixel darken once however many shadows overlap.
-    glUniform1i(p.b_mode, 1);
-    glUniform4f(p.b_color, 0.10f, 0.11f, 0.14f, 0.20f);
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-    glEnable(GL_STENCIL_TEST);
-    glStencilFunc(GL_EQUAL, 0, 0xFF);
-    glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-    glDepthMask(GL_FALSE);
-    DrawItems(poses, view_proj * shadow_matrix_, true, true);
-    glDepthMask(GL_TRUE);
-    glDisable(GL_STENCIL_TEST);
-    glDisable(GL_BLEND);
-  }
+  if (shadows && casts_shadows()) DrawShadows(poses, view_proj, true);
   if (bodies) {
     glUniform1i(p.b_mode, style_.lighting ? 0 : 1);
     DrawItems(poses, view_proj, false, true);

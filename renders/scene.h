@@ -94,6 +94,8 @@ class SceneRenderer {
   PixelRect DirtyRect(const std::vector<Pose>& poses, int width, int height) const;
   // Moving shadows and/or bodies into the bound target (viewport and scissor set).
   void DrawMoving(const std::vector<Pose>& poses, double aspect, bool shadows, bool bodies);
+  /// The planar-shadow pass of the still (moving = false) or moving items.
+  void DrawShadows(const std::vector<Pose>& poses, const Eigen::Matrix4d& view_proj, bool moving);
   bool casts_shadows() const { return style_.ground && style_.shadows && key_light_.z() > 0.05; }
 
   ModelSpec spec_;

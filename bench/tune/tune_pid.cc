@@ -353,6 +353,20 @@ Analysed RunUntilAnalysable(const RunFn& run_at, double* duration, const Ultimat
   }
 }
 
+/// The log entry of one analysed experiment at gain (or relay amplitude) k; classification and
+/// the decay-ratio conventions are the caller's.
+UltimateGainExperiment ExperimentRecord(double k, const Analysed& r) {
+  UltimateGainExperiment x;
+  x.k = k;
+  x.diverged = r.response.diverged;
+  x.peaks = static_cast<int>(r.a.peak_times.size());
+  x.period = r.a.period;
+  x.amplitude = r.a.amplitude;
+  x.duration = r.response.t.empty() ? 0 : r.response.t.back();
+  x.decay_ratio = r.a.decay_ratio;
+  return x;
+}
+
 /// Duration for the next experiment from the last measured period.
 double NextDuration(const OscillationAnalysis& a, double first, const UltimateGainOptions& o) {
   if (!std::isfinite(a.period) || a.peak_times.empty()) return first;
@@ -395,14 +409,7 @@ UltimateGainResult GainSearch(const Scenario& base, const TuneLoop& loop,
           ExperimentScenario(base, loop, k, StepSource(loop.r0, loop.r0 + loop.step), d), loop);
     };
     const Analysed r = RunUntilAnalysable(run_at, &duration, o, fmt::format("k = {:g}", k));
-    UltimateGainExperiment x;
-    x.k = k;
-    x.diverged = r.response.diverged;
-    x.peaks = static_cast<int>(r.a.peak_times.size());
-    x.period = r.a.period;
-    x.amplitude = r.a.amplitude;
-    x.duration = r.response.t.empty() ? 0 : r.response.t.back();
-    x.decay_ratio = r.a.decay_ratio;
+    UltimateGainExperiment x = ExperimentRecord(k, r);
     if (x.diverged && !(x.decay_ratio > 1)) x.decay_ratio = kInf;
     if (!x.diverged && std::isnan(x.decay_ratio)) x.decay_ratio = 0;  // settled
     x.classification = Classify(x.decay_ratio, x.diverged, o.sustained_band);
@@ -513,14 +520,7 @@ UltimateGainResult Relay(const Scenario& base, const TuneLoop& loop, const Ultim
   };
   const Analysed r = RunUntilAnalysable(
       run_at, &duration, o, fmt::format("relay, tune.relay_amplitude = {:g}", o.relay_amplitude));
-  UltimateGainExperiment x;
-  x.k = o.relay_amplitude;
-  x.diverged = r.response.diverged;
-  x.peaks = static_cast<int>(r.a.peak_times.size());
-  x.period = r.a.period;
-  x.amplitude = r.a.amplitude;
-  x.duration = r.response.t.empty() ? 0 : r.response.t.back();
-  x.decay_ratio = r.a.decay_ratio;
+  UltimateGainExperiment x = ExperimentRecord(o.relay_amplitude, r);
   x.classification = x.diverged                  ? "growing"
                      : r.a.peak_times.size() < 3 ? "decaying"
                                                  : "limit_cycle";
