@@ -107,6 +107,16 @@ MultibodyModel::MultibodyModel(ModelSpec spec, std::unique_ptr<Plant> plant,
   tau_.resize(n);
   effort_.resize(spec_.actuators.size());
   current_.resize(spec_.actuators.size());
+  motor_decay_.setZero(spec_.actuators.size());
+  motor_average_.setZero(spec_.actuators.size());
+  for (size_t a = 0; a < spec_.actuators.size(); ++a) {
+    if (const DcMotor* m = std::get_if<DcMotor>(&spec_.actuators[a].dynamics)) {
+      const double h = plant_->step();
+      const double tau_e = m->inductance / m->resistance;
+      motor_decay_[a] = std::exp(-h * m->resistance / m->inductance);
+      motor_average_[a] = tau_e / h * (1 - motor_decay_[a]);
+    }
+  }
   w_prev_.resize(disturbances_.size());
   poses_.resize(spec_.bodies.size());
   last_angle_.assign(spec_.sensors.size(), 0.0);
@@ -146,12 +156,10 @@ void MultibodyModel::Step(const Eigen::Ref<const Eigen::VectorXd>& u,
       const double voltage = std::clamp(u[a], -m->voltage_limit, m->voltage_limit);
       const double emf = m->back_emf_constant * act.gear * v_[act.joint];
       const double i_inf = (voltage - emf) / m->resistance;
-      const double decay = std::exp(-h * m->resistance / m->inductance);
       // Torque over the step uses the step-average current (exact for the held voltage).
       const double i0 = current_[a];
-      const double i1 = i_inf + (i0 - i_inf) * decay;
-      const double tau_e = m->inductance / m->resistance;
-      const double i_avg = i_inf + (i0 - i_inf) * tau_e / h * (1 - decay);
+      const double i1 = i_inf + (i0 - i_inf) * motor_decay_[a];
+      const double i_avg = i_inf + (i0 - i_inf) * motor_average_[a];
       current_[a] = i1;
       effort = m->torque_constant * act.gear * i_avg;
       effort = std::clamp(effort, -act.effort_limit, act.effort_limit);

@@ -82,6 +82,9 @@ class MultibodyModel : public Model {
   mutable Eigen::VectorXd q_, v_;  // scratch for the plant state (read in const methods)
   mutable std::vector<Pose> poses_;
   Eigen::VectorXd tau_, w_prev_, current_, effort_;
+  /// Per DC-motor actuator, fixed by the step h and the circuit: the current's decay over one
+  /// step e^{-hR/L} and the step-average weight (L/R)/h·(1 − decay) (0 for other actuators).
+  Eigen::VectorXd motor_decay_, motor_average_;
   std::vector<double> force_state_;  // per force element (LuGre bristle deflection), else 0
   std::vector<NoiseStream> noise_;
   bool have_w_prev_ = false;

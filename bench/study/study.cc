@@ -364,7 +364,7 @@ void StudyController::Validate() const {
 }
 
 void StudyAxis::Validate() const {
-  NormalizeKeyPath(key);
+  const std::string norm = NormalizeKeyPath(key);  // also checks the key's syntax first
   if (values.empty()) throw ConfigError(fmt::format("axis '{}': values must not be empty", key));
   if (!labels.empty() && labels.size() != values.size()) {
     throw ConfigError(fmt::format(
@@ -372,7 +372,6 @@ void StudyAxis::Validate() const {
         "none: the values are used)",
         key, labels.size(), values.size()));
   }
-  const std::string norm = NormalizeKeyPath(key);
   if (norm == "controller" || norm.rfind("controller.", 0) == 0) {
     throw ConfigError(fmt::format(
         "axis '{}': the [controller] block is replaced by each study controller, so a "

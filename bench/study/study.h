@@ -14,7 +14,6 @@
 
 #include "bench/core/params.h"
 #include "bench/record/recorder.h"
-#include "bench/report/metrics.h"  // EstimateResolution
 
 namespace lb {
 

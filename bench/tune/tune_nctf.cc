@@ -160,17 +160,9 @@ std::string ControllerToml(const Scenario& exp, const NctfTuneResult& r, const N
 }
 
 /// What one closed-loop run of the design showed.
-struct ProbeRun {
-  bool diverged = false;
-  bool stable = false;
-  double band = 0;  ///< Peak-to-peak of the measured angle over the last third (rad).
-  double settling_time = kNaN, overshoot = kNaN, final_error = kNaN, iae = kNaN;
-  RunResult run;
-};
-
-ProbeRun RunClosedLoop(const Scenario& s, const NctfTuneResult& r, double step,
+NctfProbeRun RunClosedLoop(const Scenario& s, const NctfTuneResult& r, double step,
                        double stable_band) {
-  ProbeRun p;
+  NctfProbeRun p;
   p.run = RunScenario(s, "");
   p.diverged = p.run.diverged;
   const Recording& rec = p.run.recording;
@@ -205,7 +197,7 @@ ProbeRun RunClosedLoop(const Scenario& s, const NctfTuneResult& r, double step,
 
 /// The runs of one probe (one per step) and their worst case.
 struct ProbeSet {
-  std::vector<ProbeRun> runs;
+  std::vector<NctfProbeRun> runs;
   bool stable = true;
   double band = 0;  ///< Largest band.
   double settling_time = 0, overshoot = 0, final_error = 0, iae = 0;
@@ -228,7 +220,7 @@ ProbeSet RunProbeSet(const Scenario& exp, const NctfTuneResult& r, const std::st
   for (size_t k : order) {
     const double step = o.probe_steps[k];
     const Scenario s = NctfClosedLoopScenario(exp, r, block, step, o.probe_duration);
-    ProbeRun& p = set.runs[k];
+    NctfProbeRun& p = set.runs[k];
     p = RunClosedLoop(s, r, step, r.stable_band);
     set.stable = set.stable && p.stable;
     set.band = std::max(set.band, p.band);
@@ -400,7 +392,8 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
   }
   NctfTuneResult r;
   // Step (i): the open-loop stepwise-input experiment.
-  const RunResult run = RunScenario(exp, "");
+  r.experiment_run = RunScenario(exp, "");
+  const RunResult& run = r.experiment_run;
   if (run.diverged) {
     throw ConfigError(fmt::format(
         "tune nctf on {}: the open-loop experiment diverged at t = {:g} s on {}: lower the "
@@ -500,6 +493,7 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
   for (double wn : wns) {
     NctfWnCandidate c;
     c.wn = wn;
+    ProbeSet p;
     try {
       std::string failure;
       const PiDesign pi = PracticalPiDesign(design.alpha2, design.k, wn, probe, o.margin,
@@ -511,7 +505,7 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
       c.ok = true;
       c.kp = pi.gains.kp;
       c.ki = pi.gains.ki;
-      const ProbeSet p = RunProbeSet(exp, r, ControllerToml(exp, r, design, c.kp, c.ki, ""), o);
+      p = RunProbeSet(exp, r, ControllerToml(exp, r, design, c.kp, c.ki, ""), o);
       c.settling_time = p.settling_time;
       c.overshoot = p.overshoot;
       c.final_error = p.final_error;
@@ -534,6 +528,7 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
     r.candidates.push_back(c);
     if (c.ok && (best < 0 || score(c) < score(r.candidates[best]))) {
       best = static_cast<int>(r.candidates.size()) - 1;
+      r.verify = std::move(p.runs);
     }
   }
   if (best < 0) {
@@ -612,23 +607,26 @@ int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>
   }
   WriteFileAtomically(dir + "/nct.csv", csv);
 
-  // The experiment as a run folder (the same run TuneNctf analysed: deterministic).
-  const RunResult exp_run = RunScenario(exp, "");
-  const Summary exp_sum = Evaluate(exp, exp_run);
+  // The experiment as a run folder (the run TuneNctf analysed).
+  const Summary exp_sum = Evaluate(exp, r.experiment_run);
   WriteRunFolder(exp, exp_sum, dir + "/experiment");
 
-  // Verification: the chosen design on every probe step.
-  const ProbeSet v = RunProbeSet(exp, r, r.controller_toml, options);
+  // Verification: the chosen design's probe runs (the search ran them with these gains).
+  const std::vector<NctfProbeRun>& v = r.verify;
+  bool stable = true;
+  double band = 0;
   std::vector<Summary> vsums;
   std::vector<std::string> vdirs;
-  for (size_t k = 0; k < v.runs.size(); ++k) {
+  for (size_t k = 0; k < v.size(); ++k) {
+    stable = stable && v[k].stable;
+    band = std::max(band, v[k].band);
     const double step = options.probe_steps[k];
     const Scenario verify =
         NctfClosedLoopScenario(exp, r, r.controller_toml, step, options.probe_duration);
-    vsums.push_back(Evaluate(verify, v.runs[k].run));
+    vsums.push_back(Evaluate(verify, v[k].run));
     vdirs.push_back(fmt::format("{}/verify/step_{}", dir, k + 1));
     WriteRunFolder(verify, vsums.back(), vdirs.back());
-    const ProbeRun& p = v.runs[k];
+    const NctfProbeRun& p = v[k];
     fmt::print("  verify step {} ({:g} rad): {}; settling {:.4g} s, overshoot {:.3g} %, |e_end| "
                "{:.3g} rad, angle band {:.3g} rad (stable if <= {:.3g})\n",
                k + 1, step, vsums.back().status, p.settling_time, p.overshoot, p.final_error,
@@ -693,8 +691,8 @@ int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>
       if (p == &ps && ps.series[0].x.empty()) continue;
       for (const std::string& f : WriteXyPlot(*p, dir + "/plots", id)) plots.push_back(f);
     }
-    for (size_t k = 0; k < v.runs.size(); ++k) {
-      for (const std::string& f : WritePlots(v.runs[k].run.recording, vsums[k].units,
+    for (size_t k = 0; k < v.size(); ++k) {
+      for (const std::string& f : WritePlots(v[k].run.recording, vsums[k].units,
                                              vdirs[k] + "/plots", exp.name + " NCTF")) {
         plots.push_back(f);
       }
@@ -710,8 +708,8 @@ int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>
                  {"margin", num(d.pi.margin)}, {"zeta", num(d.pi.zeta)},
                  {"kp", num(d.pi.gains.kp)}, {"ki", num(d.pi.gains.ki)}};
   ordered_json ver = ordered_json::array();
-  for (size_t k = 0; k < v.runs.size(); ++k) {
-    const ProbeRun& p = v.runs[k];
+  for (size_t k = 0; k < v.size(); ++k) {
+    const NctfProbeRun& p = v[k];
     ver.push_back({{"step", num(options.probe_steps[k])},
                    {"status", vsums[k].status},
                    {"stable", p.stable},
@@ -724,10 +722,10 @@ int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>
   j["plots"] = plots;
   WriteFileAtomically(dir + "/tune.json", j.dump(2) + "\n");
   fmt::print("  -> {}/\n", dir);
-  if (!v.stable) {
+  if (!stable) {
     fmt::print(stderr, "tune nctf: a verification run of the design is not stable (angle band "
                        "{:.3g} rad > {:.3g})\n",
-               v.band, r.stable_band);
+               band, r.stable_band);
     return 1;
   }
   return ExitCodeOf(vsums);

@@ -6,9 +6,11 @@
 /// the `nctf` controller on the same plant. Procedure and choices: bench/tune/README.md.
 
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
+#include "bench/run/runner.h"
 #include "bench/scenario/scenario.h"
 #include "bench/tune/nctf_design.h"
 
@@ -79,10 +81,25 @@ struct NctfWnCandidate {
   double settling_time = 0, overshoot = 0, final_error = 0, iae = 0;
 };
 
+/// One closed-loop run of a design on one probe step.
+struct NctfProbeRun {
+  bool diverged = false;
+  bool stable = false;
+  double band = 0;  ///< Peak-to-peak of the measured angle over the last third (rad).
+  /// 2 % settling time of the true angle (s from the step), overshoot (%), |final error| of the
+  /// measured angle (rad), IAE (rad·s); NaN where undefined.
+  double settling_time = std::numeric_limits<double>::quiet_NaN();
+  double overshoot = std::numeric_limits<double>::quiet_NaN();
+  double final_error = std::numeric_limits<double>::quiet_NaN();
+  double iae = std::numeric_limits<double>::quiet_NaN();
+  RunResult run;
+};
+
 /// What TuneNctf found.
 struct NctfTuneResult {
   std::string angle, rate, command;  ///< The experiment's channels used.
   NctfExperiment experiment;         ///< The recorded samples the design used.
+  RunResult experiment_run;          ///< The experiment's run (for its run folder).
   double u_r = 0;                    ///< Stepwise input height (command unit).
   double resolution = 0;             ///< Smallest step of the recorded angle (rad); 0 = exact.
   double stable_band = 0;            ///< The band used (rad).
@@ -90,6 +107,8 @@ struct NctfTuneResult {
   std::vector<NctfWnCandidate> candidates;  ///< The ω_n search (one entry if wn was given).
   int probes = 0;                           ///< Closed-loop probe runs.
   std::string controller_toml;              ///< A ready `[controller]` block (type "nctf").
+  /// The chosen design's probe runs, one per probe step in option order: the verification.
+  std::vector<NctfProbeRun> verify;
 };
 
 /// Progress lines (for printing as the search runs).

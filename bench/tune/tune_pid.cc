@@ -222,8 +222,8 @@ toml::table ConstantSource(double value) {
 struct Response {
   std::vector<double> t, e;
   bool diverged = false;
-  /// Times at which the command sat at a limit of its channel's physical range (P-only runs).
-  std::vector<double> saturated_t;
+  /// Last time the command sat at a limit of its channel's physical range (P-only runs; -inf: never).
+  double last_saturated_t = -kInf;
 };
 
 Response RunPOnly(const Scenario& exp, const TuneLoop& loop) {
@@ -248,7 +248,7 @@ Response RunPOnly(const Scenario& exp, const TuneLoop& loop) {
     if (iu >= 0) {
       const double u = rec.columns[iu][i];
       const double tol = 1e-9 * std::max(1.0, std::abs(u));
-      if (u >= u_hi - tol || u <= u_lo + tol) out.saturated_t.push_back(rec.time[i]);
+      if (u >= u_hi - tol || u <= u_lo + tol) out.last_saturated_t = rec.time[i];
     }
   }
   return out;
@@ -417,8 +417,8 @@ UltimateGainResult GainSearch(const Scenario& base, const TuneLoop& loop,
     // the saturation, not by the loop: the linear loop grows (a saturated limit cycle has a
     // decay ratio of 1 at every gain above K_u).
     const size_t skip = static_cast<size_t>(2 * o.transient_periods);
-    if (!x.diverged && r.a.peak_times.size() > skip && !r.response.saturated_t.empty() &&
-        r.response.saturated_t.back() >= r.a.peak_times[skip]) {
+    if (!x.diverged && r.a.peak_times.size() > skip &&
+        r.response.last_saturated_t >= r.a.peak_times[skip]) {
       x.classification = "saturated";
     }
     res.log.push_back(x);

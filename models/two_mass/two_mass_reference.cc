@@ -27,7 +27,12 @@ using State = Eigen::Matrix<double, kStates, 1>;
 class TwoMassReference final : public Model {
  public:
   TwoMassReference(const TwoMassParams& p, double h)
-      : p_(p), h_(h), jl_(p.EffectiveLoadInertia()), spec_(BuildTwoMassSpec(p)) {
+      : p_(p),
+        h_(h),
+        jl_(p.EffectiveLoadInertia()),
+        load_lugre_(p.LoadFriction()),
+        motor_lugre_(p.MotorFriction()),
+        spec_(BuildTwoMassSpec(p)) {
     if (!(h > 0) || !std::isfinite(h)) {
       throw ConfigError(fmt::format("physics step must be > 0 s, got {:g}", h));
     }
@@ -113,11 +118,11 @@ class TwoMassReference final : public Model {
     // start of the step (z then relaxes to its sliding value; well inside RK4's stability
     // limit 2.78).
     double substeps = h_ * fixed_rate_ / kFixedRateStep;
-    if (p_.LoadFriction()) {
+    if (load_lugre_) {
       substeps = std::max(substeps, h_ * BristleRate(x_[kOmegaL], p_.load_coulomb, p_.load_static) /
                                         kBristleRateStep);
     }
-    if (p_.MotorFriction()) {
+    if (motor_lugre_) {
       substeps =
           std::max(substeps, h_ * BristleRate(x_[kOmegaM], p_.motor_coulomb, p_.motor_static) /
                                  kBristleRateStep);
@@ -206,10 +211,10 @@ class TwoMassReference final : public Model {
     const double shaft =
         p_.shaft_stiffness * (x[kThetaM] - x[kThetaL]) + p_.shaft_damping * (wm - wl);
     double friction_l = 0, friction_m = 0;
-    if (p_.LoadFriction()) {
+    if (load_lugre_) {
       LuGre(wl, x[kZLoad], p_.load_coulomb, p_.load_static, &friction_l, &d[kZLoad]);
     }
-    if (p_.MotorFriction()) {
+    if (motor_lugre_) {
       LuGre(wm, x[kZMotor], p_.motor_coulomb, p_.motor_static, &friction_m, &d[kZMotor]);
     }
     d[kThetaM] = wm;
@@ -225,6 +230,7 @@ class TwoMassReference final : public Model {
   TwoMassParams p_;
   double h_;
   double jl_;
+  const bool load_lugre_, motor_lugre_;  // LuGre elements present (decided once, not per RK4 stage)
   ModelSpec spec_;  // body poses for rendering only; the dynamics above do not use it
   SignalLayout commands_, disturbances_, measurements_, truth_;
   double fixed_rate_ = 0;
