@@ -119,6 +119,10 @@ bool AllFinite(const Recording& rec) {
 
 }  // namespace
 
+nlohmann::ordered_json JsonNumber(double v) {
+  return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
+}
+
 Summary Evaluate(const Scenario& s, const RunResult& run) {
   Summary sum;
   sum.run = &run;
@@ -164,7 +168,7 @@ Summary Evaluate(const Scenario& s, const RunResult& run) {
 
 std::string SummaryJson(const Summary& sum) {
   using nlohmann::ordered_json;
-  auto num = [](double v) -> ordered_json { return std::isfinite(v) ? ordered_json(v) : nullptr; };
+  const auto num = JsonNumber;
   ordered_json j;
   const RunResult& run = *sum.run;
   j["status"] = sum.status;

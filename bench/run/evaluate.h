@@ -2,6 +2,7 @@
 /// Metrics, checks and the run folder (scenario.toml, signals.csv, summary.json).
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,10 @@ struct Summary {
 /// error) and per command (TV, peak, RMS, saturation fraction), named "<element>.<metric>";
 /// then the scenario's checks. A diverged run fails every check.
 Summary Evaluate(const Scenario& scenario, const RunResult& run);
+
+/// A JSON number, or null for NaN and infinities (JSON has neither): how every summary, tune
+/// and study file writes an undefined figure.
+nlohmann::ordered_json JsonNumber(double v);
 
 /// summary.json text.
 std::string SummaryJson(const Summary& summary);

@@ -31,8 +31,6 @@ namespace fs = std::filesystem;
 using nlohmann::ordered_json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-ordered_json Num(double v) { return std::isfinite(v) ? ordered_json(v) : ordered_json(nullptr); }
-
 std::string CsvNum(double v) { return std::isfinite(v) ? fmt::format("{:.17g}", v) : ""; }
 
 /// The shortest text that reads back as `v` (a TOML number).
@@ -145,24 +143,9 @@ Tuned TunePid(const StudyController& c, const Scenario& base,
       "pid rule {}: K_u = {:.5g}, T_u = {:.5g} s -> k = {:.5g}, ti = {:.5g} s, "
       "td = {:.5g} s",
       rule.name, res.ku, res.tu, g.k, g.ti, g.td);
-  ordered_json& j = t.json;
-  j["tune"] = "pid";
-  j["scenario"] = base.source_file;
-  j["method"] = res.method;
-  j["loop"] = {
-      {"reference", res.reference}, {"measurement", res.measurement}, {"command", res.command}};
-  j["ku"] = Num(res.ku);
-  j["tu"] = Num(res.tu);
-  j["bracket"] = {Num(res.k_lo), Num(res.k_hi)};
-  j["experiments"] = res.experiments;
-  j["note"] = res.note;
-  j["rule"] = {{"name", rule.name},
-               {"structure", rule.structure},
-               {"formula", rule.formula},
-               {"source", rule.source}};
-  j["gains"] = {{"k", Num(g.k)}, {"ti", Num(g.ti)}, {"td", Num(g.td)},
-                {"b", Num(g.b)}, {"c", Num(g.c)},   {"n", Num(g.n)}};
-  j["options"] = c.options;
+  t.json = PidTuneJson(base, res, rule, g);
+  t.json["tune"] = "pid";
+  t.json["options"] = c.options;
   return t;
 }
 
@@ -195,50 +178,10 @@ Tuned TuneNctfController(const StudyController& c, const std::vector<std::string
           ? fmt::format(", notch {:.4g} Hz / {:.4g} Hz", d.notch.wf / (2 * std::numbers::pi),
                         d.notch.wo / (2 * std::numbers::pi))
           : std::string());
-  ordered_json& j = t.json;
-  j["tune"] = "nctf";
-  j["experiment"] = c.experiment;
-  j["channels"] = {{"angle", r.angle}, {"rate", r.rate}, {"command", r.command}};
-  j["u_r"] = Num(r.u_r);
-  j["resolution"] = Num(r.resolution);
-  j["stable_band"] = Num(r.stable_band);
-  j["resonance_hz"] = Num(d.resonance_hz);
-  j["average_window"] = d.average_window;
-  j["nct"] = {{"h", Num(d.nct.h)},           {"m", Num(d.nct.m)},
-              {"alpha2", Num(d.nct.alpha2)}, {"e_max", Num(d.nct.e_max)},
-              {"t_peak", Num(d.nct.t_peak)}, {"t_rest", Num(d.nct.t_rest)}};
-  j["alpha2"] = Num(d.alpha2);
-  j["k"] = Num(d.k);
-  j["pi"] = {{"wn", Num(d.pi.wn)},
-             {"zeta_prac", Num(d.pi.zeta_prac)},
-             {"zeta_min", Num(d.pi.zeta_min)},
-             {"margin", Num(d.pi.margin)},
-             {"zeta", Num(d.pi.zeta)},
-             {"kp", Num(d.pi.gains.kp)},
-             {"ki", Num(d.pi.gains.ki)}};
-  if (d.has_notch) {
-    j["notch"] = {{"wf", Num(d.notch.wf)},
-                  {"zeta_f", Num(d.notch.zeta_f)},
-                  {"wo", Num(d.notch.wo)},
-                  {"zeta_o", Num(d.notch.zeta_o)}};
-  } else {
-    j["notch"] = nullptr;
-  }
-  ordered_json cand = ordered_json::array();
-  for (const NctfWnCandidate& x : r.candidates) {
-    cand.push_back({{"wn", Num(x.wn)},
-                    {"ok", x.ok},
-                    {"message", x.message},
-                    {"zeta_prac", Num(x.zeta_prac)},
-                    {"zeta", Num(x.zeta)},
-                    {"kp", Num(x.kp)},
-                    {"ki", Num(x.ki)},
-                    {"settling_time", Num(x.settling_time)},
-                    {"overshoot", Num(x.overshoot)}});
-  }
-  j["candidates"] = std::move(cand);
-  j["probes"] = r.probes;
-  j["options"] = c.options;
+  t.json = NctfTuneJson(experiment, o, r);
+  t.json["tune"] = "nctf";
+  t.json["experiment"] = c.experiment;
+  t.json["options"] = c.options;
   return t;
 }
 
@@ -943,14 +886,14 @@ StudyResult RunStudy(const StudyOptions& opt) {
                       {"folder", r.folder},
                       {"status", m.status},
                       {"classification", m.classification},
-                      {"overshoot", Num(m.overshoot)},
-                      {"settling_time", Num(m.settling_time)},
-                      {"e_ss", Num(m.e_ss)},
-                      {"iae", Num(m.iae)},
-                      {"peak_to_peak", Num(m.peak_to_peak)},
-                      {"swing", Num(m.swing)},
-                      {"band", Num(m.band)},
-                      {"resolution", Num(m.resolution)}};
+                      {"overshoot", JsonNumber(m.overshoot)},
+                      {"settling_time", JsonNumber(m.settling_time)},
+                      {"e_ss", JsonNumber(m.e_ss)},
+                      {"iae", JsonNumber(m.iae)},
+                      {"peak_to_peak", JsonNumber(m.peak_to_peak)},
+                      {"swing", JsonNumber(m.swing)},
+                      {"band", JsonNumber(m.band)},
+                      {"resolution", JsonNumber(m.resolution)}};
     const int jj = job_of[r.condition][i % nc];
     if (jj >= 0 && results[jj].diverged) {
       x["diverged_at"] = results[jj].diverged_at;

@@ -233,12 +233,13 @@ ProbeSet RunProbeSet(const Scenario& exp, const NctfTuneResult& r, const std::st
   return set;
 }
 
-/// tune.json up to the candidates (also written when no design is found).
-nlohmann::ordered_json TuneJson(const Scenario& exp, const NctfTuneOptions& options,
+}  // namespace
+
+nlohmann::ordered_json NctfTuneJson(const Scenario& exp, const NctfTuneOptions& options,
                                 const NctfTuneResult& r) {
   const NctfDesign& d = r.design;
   using nlohmann::ordered_json;
-  auto num = [](double x) -> ordered_json { return std::isfinite(x) ? ordered_json(x) : nullptr; };
+  const auto num = JsonNumber;
   nlohmann::ordered_json j;
   j["scenario"] = exp.name;
   j["file"] = exp.source_file;
@@ -280,10 +281,13 @@ nlohmann::ordered_json TuneJson(const Scenario& exp, const NctfTuneOptions& opti
                      {"iae", num(c.iae)}});
   }
   j["candidates"] = std::move(cands);
+  if (r.design.pi.wn > 0) {
+    j["design"] = {{"wn", num(d.pi.wn)},         {"zeta_prac", num(d.pi.zeta_prac)},
+                   {"margin", num(d.pi.margin)}, {"zeta", num(d.pi.zeta)},
+                   {"kp", num(d.pi.gains.kp)},   {"ki", num(d.pi.gains.ki)}};
+  }
   return j;
 }
-
-}  // namespace
 
 void SetNctfTuneOption(NctfTuneOptions* options, const std::string& assignment) {
   SetTuneField(OptionFields(options), assignment, "wn=20");
@@ -586,7 +590,7 @@ int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>
     // No stable design: keep what the search measured (every candidate and why it failed).
     if (!partial.candidates.empty()) {
       fs::create_directories(dir);
-      nlohmann::ordered_json j = TuneJson(exp, options, partial);
+      nlohmann::ordered_json j = NctfTuneJson(exp, options, partial);
       j["error"] = e.what();
       WriteFileAtomically(dir + "/tune.json", j.dump(2) + "\n");
       fmt::print("  the search is in {}/tune.json\n", dir);
@@ -702,11 +706,8 @@ int RunTuneNctf(const std::string& scenario_path, const std::vector<std::string>
   }
 
   using nlohmann::ordered_json;
-  auto num = [](double x) -> ordered_json { return std::isfinite(x) ? ordered_json(x) : nullptr; };
-  ordered_json j = TuneJson(exp, options, r);
-  j["design"] = {{"wn", num(d.pi.wn)},       {"zeta_prac", num(d.pi.zeta_prac)},
-                 {"margin", num(d.pi.margin)}, {"zeta", num(d.pi.zeta)},
-                 {"kp", num(d.pi.gains.kp)}, {"ki", num(d.pi.gains.ki)}};
+  const auto num = JsonNumber;
+  ordered_json j = NctfTuneJson(exp, options, r);
   ordered_json ver = ordered_json::array();
   for (size_t k = 0; k < v.size(); ++k) {
     const NctfProbeRun& p = v[k];

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "bench/run/runner.h"
 #include "bench/scenario/scenario.h"
 #include "bench/tune/nctf_design.h"
@@ -124,6 +126,12 @@ using NctfTuneProgress = std::function<void(const std::string&)>;
 NctfTuneResult TuneNctf(const Scenario& experiment, const NctfTuneOptions& options,
                         const NctfTuneProgress& progress = nullptr,
                         NctfTuneResult* partial = nullptr);
+
+/// tune.json of `loopbench tune nctf` without the verification and plots: scenario, file,
+/// channels, u_r, resolution, resonance, M, NCT, notch, probe settings, the ω_n candidates, and
+/// the design once one was chosen.
+nlohmann::ordered_json NctfTuneJson(const Scenario& experiment, const NctfTuneOptions& options,
+                                    const NctfTuneResult& result);
 
 /// The closed-loop scenario of the probes and the verification runs: the experiment's model,
 /// physics, seed and controller period/latency, `controller_toml` as controller, the

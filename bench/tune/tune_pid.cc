@@ -820,6 +820,41 @@ Scenario WithController(const Scenario& base, const std::string& controller_toml
   return s;
 }
 
+nlohmann::ordered_json PidTuneJson(const Scenario& base, const UltimateGainResult& res,
+                                   const PidRule& rule, const PidGains& g) {
+  using nlohmann::ordered_json;
+  const auto num = JsonNumber;
+  ordered_json j;
+  j["scenario"] = base.name;
+  j["file"] = base.source_file;
+  j["method"] = res.method;
+  j["loop"] = {
+      {"reference", res.reference}, {"measurement", res.measurement}, {"command", res.command}};
+  j["ku"] = num(res.ku);
+  j["tu"] = num(res.tu);
+  j["bracket"] = {num(res.k_lo), num(res.k_hi)};
+  j["note"] = res.note;
+  j["rule"] = {{"name", rule.name},
+               {"structure", rule.structure},
+               {"formula", rule.formula},
+               {"source", rule.source}};
+  j["gains"] = {{"k", num(g.k)}, {"ti", num(g.ti)}, {"td", num(g.td)},
+                {"b", num(g.b)}, {"c", num(g.c)},   {"n", num(g.n)}};
+  ordered_json ex = ordered_json::array();
+  for (const UltimateGainExperiment& x : res.log) {
+    ex.push_back({{"k", num(x.k)},
+                  {"classification", x.classification},
+                  {"decay_ratio", num(x.decay_ratio)},
+                  {"period", num(x.period)},
+                  {"amplitude", num(x.amplitude)},
+                  {"peaks", x.peaks},
+                  {"duration", num(x.duration)},
+                  {"diverged", x.diverged}});
+  }
+  j["experiments"] = std::move(ex);
+  return j;
+}
+
 int RunTunePid(const std::string& scenario_path, const std::vector<std::string>& overrides,
                const std::string& rule_name, const UltimateGainOptions& options,
                const std::string& out_dir) {
@@ -857,36 +892,7 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
   fs::create_directories(dir);
   WriteFileAtomically(dir + "/controller.toml", block);
 
-  using nlohmann::ordered_json;
-  auto num = [](double v) -> ordered_json { return std::isfinite(v) ? ordered_json(v) : nullptr; };
-  ordered_json j;
-  j["scenario"] = base.name;
-  j["file"] = base.source_file;
-  j["method"] = res.method;
-  j["loop"] = {
-      {"reference", res.reference}, {"measurement", res.measurement}, {"command", res.command}};
-  j["ku"] = num(res.ku);
-  j["tu"] = num(res.tu);
-  j["bracket"] = {num(res.k_lo), num(res.k_hi)};
-  j["note"] = res.note;
-  j["rule"] = {{"name", rule.name},
-               {"structure", rule.structure},
-               {"formula", rule.formula},
-               {"source", rule.source}};
-  j["gains"] = {{"k", num(g.k)}, {"ti", num(g.ti)}, {"td", num(g.td)},
-                {"b", num(g.b)}, {"c", num(g.c)},   {"n", num(g.n)}};
-  ordered_json ex = ordered_json::array();
-  for (const UltimateGainExperiment& x : res.log) {
-    ex.push_back({{"k", num(x.k)},
-                  {"classification", x.classification},
-                  {"decay_ratio", num(x.decay_ratio)},
-                  {"period", num(x.period)},
-                  {"amplitude", num(x.amplitude)},
-                  {"peaks", x.peaks},
-                  {"duration", num(x.duration)},
-                  {"diverged", x.diverged}});
-  }
-  j["experiments"] = std::move(ex);
+  nlohmann::ordered_json j = PidTuneJson(base, res, rule, g);
 
   // Verification: the scenario with the tuned controller.
   const Scenario tuned = WithController(base, block);

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "bench/scenario/scenario.h"
 
 namespace lb {
@@ -163,6 +165,11 @@ PidGains PidGainsFromRule(const std::string& rule, double ku, double tu);
 /// comment with K_u, T_u, the method, the rule and its source.
 std::string PidControllerToml(const Scenario& base, const UltimateGainResult& result,
                               const PidRule& rule, const PidGains& gains);
+
+/// tune.json of `loopbench tune pid` without the verification: scenario, file, method, loop,
+/// ku, tu, bracket, note, rule, gains, experiments (the log).
+nlohmann::ordered_json PidTuneJson(const Scenario& base, const UltimateGainResult& result,
+                                   const PidRule& rule, const PidGains& gains);
 
 /// `base` with its [controller] replaced by the `[controller]` table of `controller_toml`,
 /// re-read and validated as a scenario. Throws ConfigError.
