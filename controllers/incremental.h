@@ -1,6 +1,6 @@
 #pragma once
-/// The incremental (velocity-form) second-order law shared by `pid_velocity` (000 eq. 4) and
-/// `tdc` (000 eq. 7): per loop, with e = r - y,
+/// The incremental (velocity-form) second-order law shared by `pid_velocity` (Lee 2008, eq. 4)
+/// and `tdc` (eq. 7): per loop, with e = r - y,
 ///   u(k) = sat( u(k-1) + k_r (r(k) - r(k-1)) + k_e e(k) - k_1 (y(k) - y(k-1))
 ///                      - k_2 (y(k) - 2y(k-1) + y(k-2)) ),
 /// u(k-1) being the saturated command (so the held command is its own anti-windup). At the

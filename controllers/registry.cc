@@ -19,10 +19,11 @@ std::vector<ControllerEntry> ControllerRegistry() {
           "decentralized PID, standard or parallel form, set-point weights, filtered "
           "derivative, anti-windup"),
       MakeControllerEntry<PidVelocity, PidVelocityParams>(
-          "pid_velocity", "decentralized incremental (velocity-form) PID, seed 000 eq. (4)"),
+          "pid_velocity", "decentralized incremental (velocity-form) PID, Lee (2008) eq. (4)"),
       MakeControllerEntry<Tdc, TdcParams>(
-          "tdc", "decentralized discrete time-delay control (I-PD), seed 000 eqs. (7), (19)"),
-      MakeControllerEntry<Nctf, NctfParams>("nctf", "decentralized NCTF + notch (seed 001 ch. 8)"),
+          "tdc", "decentralized discrete time-delay control (I-PD), Lee (2008) eqs. (7), (19)"),
+      MakeControllerEntry<Nctf, NctfParams>(
+          "nctf", "decentralized NCTF + notch (Yakub et al. 2012)"),
       MakeControllerEntry<OpenLoop, OpenLoopParams>(
           "open_loop", "commands copied from the references: u/E/Q = scale r/E/Q + offset"),
       MakeControllerEntry<Relay, RelayParams>(

@@ -37,9 +37,10 @@ namespace lb {
 std::vector<std::string> SourceTypes();
 
 /// Quintic point-to-point profile ξ(τ) = 10τ³ − 15τ⁴ + 6τ⁵ on τ ∈ [0, 1] (clipped outside):
-/// ξ(0) = 0, ξ(1) = 1, ξ'(0) = ξ'(1) = ξ''(0) = ξ''(1) = 0, ξ(½) = ½. Source: seed 001
-/// ("PID Controller Design Approaches", ch. 1, §3.3.4 "Tracking based regulation", eq. 28,
-/// a3 = 10, a4 = 15, a5 = 6). Dimensionless.
+/// ξ(0) = 0, ξ(1) = 1, ξ'(0) = ξ'(1) = ξ''(0) = ξ''(1) = 0, ξ(½) = ½. Source: Cruz Tolentino
+/// et al. (2012), "Wavelet PID and Wavenet PID: Theory and Applications", ch. 1 of "PID
+/// Controller Design Approaches" (README, References), §3.3.4 "Tracking based regulation",
+/// eq. 28, a3 = 10, a4 = 15, a5 = 6. Dimensionless.
 double QuinticXi(double tau) noexcept;
 /// dξ/dτ = 30τ² − 60τ³ + 30τ⁴ on [0, 1], 0 outside. Dimensionless.
 double QuinticXiRate(double tau) noexcept;

@@ -3,7 +3,8 @@
 /// a list of controllers (tuned once on the nominal base, or given), and a grid of axes
 /// (scenario keys with values); every grid point × controller runs in parallel, and the step
 /// responses are tabulated as overshoot, settling time and steady-state error with an
-/// "unstable" / "not settled" classification — the layout of seed 001 ch. 8 Table 5.
+/// "unstable" / "not settled" classification — the layout of Table 5 of the NCTF chapter
+/// (Yakub et al. 2012).
 /// File format, outputs and exit codes: bench/study/README.md.
 
 #include <cstddef>

@@ -1,5 +1,5 @@
 #pragma once
-/// The NCTF design procedure of seed 001 ch. 8 Sec. 3 as functions on recorded samples of the
+/// The NCTF design procedure of Yakub et al. (2012), Sec. 3, as functions on recorded samples of
 /// open-loop stepwise-input experiment (t, θ_l, θ̇_l): moving average (eqs. 1–2), resonance
 /// identification, NCT construction (h, m; eqs. 4–9), PI gains from the practical stability
 /// limit (eqs. 20–21), notch filter with the eq. (26) check. Pure signal processing: no model,
@@ -109,7 +109,7 @@ struct PracticalStabilityOptions {
 struct StabilityRange {
   /// Smallest stable ζ found (bisected when zeta_start is unstable, else zeta_start): below it
   /// the PI is integral-dominated ("excessively large values of ω_n will cause the controller to
-  /// behave as a pure integral controller", seed line 3600).
+  /// behave as a pure integral controller", Sec. 3.3).
   double zeta_min = 0;
   double zeta_prac = 0;  ///< Largest stable ζ: the practical stability limit ζ_prac(ω_n).
 };
@@ -135,7 +135,7 @@ struct PiDesign {
 };
 
 /// "The selection of ω_n and ζ are chosen to have 40 % of the values of ζ_prac, so that the
-/// margin safety of design is 60 %" (seed line 3600): at the designer's ω_n, ζ = margin ·
+/// margin safety of design is 60 %" (Sec. 3.3): at the designer's ω_n, ζ = margin ·
 /// ζ_prac(ω_n), then eqs. (20)–(21). Throws ConfigError unless 0 < margin <= 1, if that ζ is not
 /// stable (below zeta_min), and as PracticalStabilityRange and PiFromDesign.
 PiDesign PiFromPracticalStability(double alpha2, double k, double wn, const StabilityProbe& stable,

@@ -64,8 +64,8 @@ StabilityRange PracticalStabilityRange(double wn, const StabilityProbe& stable,
   if (!found) {
     throw ConfigError(fmt::format(
         "practical stability: no stable zeta in [zeta_start, zeta_max] = [{:g}, {:g}] for wn = "
-        "{:g} rad/s; start with a smaller wn (seed line 3600: 'the choice of wn should start "
-        "with small values')",
+        "{:g} rad/s; start with a smaller wn (Yakub et al. 2012, Sec. 3.3: 'the choice of wn "
+        "should start with small values')",
         o.zeta_start, o.zeta_max, wn));
   }
   range.zeta_min = z > o.zeta_start ? bisect(z, z / o.factor) : o.zeta_start;
@@ -112,8 +112,8 @@ PiDesign PracticalPiDesign(double alpha2, double k, double wn, const StabilityPr
   if (d.zeta < d.zeta_min) {
     *failure = fmt::format(
         "PI design: zeta = margin * zeta_prac = {:g} * {:g} = {:g} is not stable at wn = {:g} "
-        "rad/s (stable from zeta = {:g}: below it the PI is integral-dominated, seed 001 ch. 8 "
-        "line 3600); choose a smaller wn or a larger margin",
+        "rad/s (stable from zeta = {:g}: below it the PI is integral-dominated, Yakub et al. "
+        "2012, Sec. 3.3); choose a smaller wn or a larger margin",
         margin, d.zeta_prac, d.zeta, wn, d.zeta_min);
     return d;
   }

@@ -11,27 +11,27 @@ namespace lb {
 const std::vector<PidRule>& PidRules() {
   static const std::vector<PidRule> rules = {
       {"zn", "PID", "K = K_u/1.7, T_i = T_u/2, T_d = T_u/8", 1 / 1.7, 1 / 2.0, 1 / 8.0,
-       "seed 001 ch. 8 Table 2 (Ziegler-Nichols, citing Astrom & Hagglund 1995); the same "
+       "Yakub et al. (2012) Table 2 (Ziegler-Nichols, citing Astrom & Hagglund 1995); the same "
        "numbers as the Ziegler-Nichols table of Luyben & Luyben (1997)"},
       {"zn_pi", "PI", "K = K_u/2.2, T_i = T_u/1.2", 1 / 2.2, 1 / 1.2, 0,
-       "Ziegler-Nichols table in the form of Luyben & Luyben (1997), of which ch. 8 Table 2 "
-       "prints the PID row"},
+       "Ziegler-Nichols table in the form of Luyben & Luyben (1997), of which Yakub et al. "
+       "(2012) Table 2 prints the PID row"},
       {"zn_p", "P", "K = K_u/2", 1 / 2.0, 0, 0,
        "Ziegler-Nichols table in the form of Luyben & Luyben (1997); Ziegler & Nichols (1942)"},
       {"tl", "PID", "K = K_u/2.2, T_i = 2.2 T_u, T_d = T_u/6.3", 1 / 2.2, 2.2, 1 / 6.3,
-       "seed 001 ch. 8 Table 2 (Tyreus-Luyben)"},
+       "Yakub et al. (2012) Table 2 (Tyreus-Luyben)"},
       {"tl_pi", "PI", "K = K_u/3.2, T_i = 2.2 T_u", 1 / 3.2, 2.2, 0,
-       "Tyreus & Luyben (1992), Ind. Eng. Chem. Res. 31, 2625-2628 (PI); seed 001 ch. 12 "
-       "(K_c = 0.313 K_u, tau_I = 2.2 P_u)"},
+       "Tyreus & Luyben (1992), Ind. Eng. Chem. Res. 31, 2625-2628 (PI); Shamsuzzoha & Lee "
+       "(2012) (K_c = 0.313 K_u, tau_I = 2.2 P_u)"},
       {"zn_classic", "PID", "K = 0.6 K_u, T_i = T_u/2, T_d = T_u/8", 0.6, 0.5, 0.125,
-       "Ziegler & Nichols (1942), Trans. ASME 64, 759-768; seed 001 ch. 6 Table 1 (0.6 K_c, "
-       "0.5 T_c, 0.125 T_c)"},
+       "Ziegler & Nichols (1942), Trans. ASME 64, 759-768; Calvo-Rolle et al. "
+       "(2012) Table 1 (0.6 K_c, 0.5 T_c, 0.125 T_c)"},
       {"zn_classic_pi", "PI", "K = 0.45 K_u, T_i = T_u/1.2", 0.45, 1 / 1.2, 0,
-       "Ziegler & Nichols (1942); seed 001 ch. 12 (K_c = 0.45 K_u, tau_I = 0.83 P_u)"},
+       "Ziegler & Nichols (1942); Shamsuzzoha & Lee (2012) (K_c = 0.45 K_u, tau_I = 0.83 P_u)"},
       {"zn_classic_p", "P", "K = 0.5 K_u", 0.5, 0, 0, "Ziegler & Nichols (1942)"},
       {"tl_classic", "PID", "K = K_u/2.2, T_i = 2.2 T_u, T_d = T_u/6.3", 1 / 2.2, 2.2, 1 / 6.3,
-       "Tyreus & Luyben (1992) as tabulated by Luyben & Luyben (1997); seed 001 ch. 6 Table 1 "
-       "prints K = 0.45 K_c (K_u/2.2 rounded)"},
+       "Tyreus & Luyben (1992) as tabulated by Luyben & Luyben (1997); Calvo-Rolle et al. "
+       "(2012) Table 1 prints K = 0.45 K_c (K_u/2.2 rounded)"},
       {"tl_classic_pi", "PI", "K = K_u/3.2, T_i = 2.2 T_u", 1 / 3.2, 2.2, 0,
        "Tyreus & Luyben (1992), Ind. Eng. Chem. Res. 31, 2625-2628"},
   };

@@ -17,7 +17,7 @@ struct PidRule {
   std::string source;  ///< Where the numbers are published.
 };
 
-/// The rule table: zn, zn_pi, zn_p (seed 001 ch. 8 Table 2 form, Luyben's ZN table),
+/// The rule table: zn, zn_pi, zn_p (Yakub et al. 2012 Table 2 form, Luyben's ZN table),
 /// tl, tl_pi (ch. 8 Table 2 form), zn_classic, zn_classic_pi, zn_classic_p (Ziegler & Nichols
 /// 1942), tl_classic, tl_classic_pi (Tyreus & Luyben 1992).
 const std::vector<PidRule>& PidRules();

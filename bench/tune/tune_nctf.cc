@@ -309,7 +309,7 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
   r.controller = MakeTunedController(
       "nctf", r.params, exp,
       {fmt::format("NCTF designed by `loopbench tune nctf` on {} (the NCTF chapter, Yakub et "
-                   "al., Sec. 3):",
+                   "al. 2012, Sec. 3):",
                    where),
        fmt::format("experiment u_r = {:g} on {}; resonance {:.4g} Hz; moving average M = {};",
                    r.u_r, r.command, design.resonance_hz, design.average_window),

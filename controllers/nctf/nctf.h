@@ -1,6 +1,6 @@
 #pragma once
-/// `nctf`: decentralized nominal characteristic trajectory following (NCTF) controller of seed 001
-/// ch. 8 (Yakub, Akmeliawati, Abu: two-mass rotary point-to-point positioning): per loop, the
+/// `nctf`: decentralized nominal characteristic trajectory following (NCTF) controller of Yakub
+/// et al. (2012) (two-mass rotary point-to-point positioning; README, References): per loop, the
 /// error rate is compared with the nominal characteristic trajectory (NCT) at the current error,
 /// and a PI compensator in series with a notch filter drives the difference u_p to zero.
 /// Law, discretisation, parameters and sources: controllers/nctf/README.md.

@@ -1,12 +1,13 @@
 #pragma once
-/// The linear filter of the NCTF compensator of seed 001 ch. 8, eq. (10), header-only so that the
-/// controller (controllers/nctf) and the design functions (bench/tune/nctf_design) use one
+/// The linear filter of the NCTF compensator of Yakub et al. (2012), eq. (10), header-only so that
+/// the controller (controllers/nctf) and the design functions (bench/tune/nctf_design) use one
 /// implementation:
 ///
 ///   G_NF(s) = K_dc (s² + 2ζ_f ω_f s + ω_f²) / (s² + 2ζ_o ω_o s + ω_o²),  K_dc = ω_o²/ω_f²,
 ///
 /// discretised by Tustin with pre-warping at ω_f, and the stability condition eq. (26),
-/// 2ζ_o ω_o ≥ α₂ (printed "≥ −α₂" with α₂ = −m; seed-notes). Law and sources:
+/// 2ζ_o ω_o ≥ α₂ (printed "≥ −α₂"; with α₂ > 0 as a magnitude the condition is ≥ α₂). Law and
+/// sources:
 /// controllers/nctf/README.md.
 
 #include <fmt/format.h>
@@ -27,7 +28,7 @@ struct NctfNotch {
   double wo = 0;      ///< Pole frequency ω_o (rad/s).
   double zeta_o = 0;  ///< Pole damping ζ_o (-).
   /// Filter gain K_dc = ω_o²/ω_f² (-): unity gain at DC ("the transfer function of the NF
-  /// becomes one" in steady state, seed line 3620); also the gain at high frequency.
+  /// becomes one" in steady state, Sec. 3.3); also the gain at high frequency.
   double Kdc() const { return wo * wo / (wf * wf); }
   /// G_NF(jω) at ω (rad/s).
   std::complex<double> Response(double w) const {
@@ -92,8 +93,9 @@ inline void CheckNotchStability(double zeta_o, double wo, double alpha2, const s
   if (two_zw >= alpha2) return;
   throw ConfigError(fmt::format(
       "{}notch_pole_zeta/notch_pole_frequency: 2 zeta_o omega_o = 2 * {:g} * {:g} rad/s = {:g} "
-      "rad/s < alpha2 = {:g} 1/s; seed 001 ch. 8 eq. (26) needs 2 zeta_o omega_o >= alpha2 for a "
-      "stable loop: raise notch_pole_zeta or notch_pole_frequency (>= {:g} Hz at this zeta_o)",
+      "rad/s < alpha2 = {:g} 1/s; eq. (26) of Yakub et al. (2012) needs 2 zeta_o omega_o >= "
+      "alpha2 for a stable loop: raise notch_pole_zeta or notch_pole_frequency (>= {:g} Hz at "
+      "this zeta_o)",
       where, zeta_o, wo, two_zw, alpha2, alpha2 / (2 * zeta_o) / (2 * std::numbers::pi)));
 }
 

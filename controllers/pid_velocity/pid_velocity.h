@@ -1,6 +1,6 @@
 #pragma once
-/// `pid_velocity`: decentralized incremental (velocity-form) PID of seed 000 eq. (4), with the
-/// sign of the derivative term corrected (seed-notes). Law and parameters:
+/// `pid_velocity`: decentralized incremental (velocity-form) PID of Lee (2008) eq. (4), with the
+/// sign of the derivative term corrected (the paper prints +). Law and parameters:
 /// controllers/pid_velocity/README.md.
 
 #include <Eigen/Core>

@@ -1,7 +1,7 @@
 #pragma once
-/// `tdc`: decentralized discrete time-delay control, seed 000 eq. (7) (an I-PD law), MIMO as
-/// eq. (19) with B̂ = diag(b̂_i) and the sign of the delayed acceleration as in eq. (6)
-/// (seed-notes). Law and parameters: controllers/tdc/README.md.
+/// `tdc`: decentralized discrete time-delay control, Lee (2008) eq. (7) (an I-PD law), MIMO as
+/// eq. (19) with B̂ = diag(b̂_i) and the sign of the delayed acceleration as in eq. (6) (eq. 19
+/// prints +). Law, parameters and the corrections: controllers/tdc/README.md.
 
 #include <Eigen/Core>
 #include <limits>
@@ -52,7 +52,7 @@ struct TdcParams {
   }
 };
 
-/// Standard-form PID gains (seed 000 Table 1 as corrected in seed-notes).
+/// Standard-form PID gains (Lee (2008) Table 1, corrected: controllers/tdc/README.md).
 struct PidGains {
   double k = 0;   ///< Gain K (command unit per measurement unit).
   double ti = 0;  ///< Integral time T_I (s).

@@ -201,7 +201,7 @@ BulletPlant::BulletPlant(const ModelSpec& spec, const BulletOptions& options, do
   }
   multibody_->finalizeMultiDof();
 
-  // Defaults that corrupt a control experiment (engines.md), all set explicitly.
+  // Defaults that corrupt a control experiment (models/bullet/README.md), all set explicitly.
   multibody_->setLinearDamping(0);   // Bullet default 0.04.
   multibody_->setAngularDamping(0);  // Bullet default 0.04.
   multibody_->setCanSleep(false);

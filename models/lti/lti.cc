@@ -369,8 +369,8 @@ ModelEntry LtiModelEntry() {
   ModelEntry e;
   e.name = "lti";
   e.summary =
-      "SISO transfer function with input dead time, exact ZOH (default: 000 Sec. 5 plant "
-      "1/((1+s)(1+0.2s)(1+0.05s)(1+0.01s)))";
+      "SISO transfer function with input dead time, exact ZOH (default: the Lee (2008) Sec. 5 "
+      "plant 1/((1+s)(1+0.2s)(1+0.05s)(1+0.01s)))";
   e.describe = [] { return Describer::Describe(LtiParams{}); };
   e.expand = [](const toml::table* params, const std::string& path, const std::string& file) {
     return ExpandParams<LtiParams>(params, path, file);

@@ -1,6 +1,6 @@
 #pragma once
 /// A single-input single-output LTI transfer-function plant with input dead time (see
-/// README.md). Default: the simulation plant of 000_cb2befaef27a0e58.txt, Sec. 5,
+/// README.md). Default: the simulation plant of Lee (2008), Sec. 5,
 /// G(s) = 1/((1+s)(1+0.2s)(1+0.05s)(1+0.01s)).
 
 #include <Eigen/Core>
@@ -46,8 +46,8 @@ struct LtiParams {
     a->Visit("num", &num, "-",
              "numerator N(s) coefficients, descending powers of s (empty when roots are given)");
     a->Visit("den", &den, "-",
-             "denominator D(s) coefficients, descending powers of s; default 000 Sec. 5 plant "
-             "(1+s)(1+0.2s)(1+0.05s)(1+0.01s) (empty when roots are given)");
+             "denominator D(s) coefficients, descending powers of s; default the Lee (2008) "
+             "Sec. 5 plant (1+s)(1+0.2s)(1+0.05s)(1+0.01s) (empty when roots are given)");
     a->Visit("zeros", &zeros, "1/s", "real zeros z: factors (s - z) of N(s); excludes num/den");
     a->Visit("poles", &poles, "1/s", "real poles p: factors (s - p) of D(s); excludes num/den");
     a->Visit("complex_zeros", &complex_zeros, "1/s",

@@ -129,7 +129,8 @@ Eigen::Matrix2d ScaraMassMatrix(const ScaraParams& p, double q2) {
 ModelEntry ScaraModelEntry() {
   ModelEntry e;
   e.name = "scara";
-  e.summary = "horizontal two-link SCARA of 000 Sec. 6 (torque-driven, 4096-count resolvers)";
+  e.summary =
+      "horizontal two-link SCARA of Lee (2008) Sec. 6 (torque-driven, 4096-count resolvers)";
   e.describe = [] { return Describer::Describe(ScaraParams{}); };
   e.expand = ExpandParams<ScaraParams>;
   e.spec = [](const toml::table& table) {

@@ -1,5 +1,5 @@
 #pragma once
-/// The horizontal two-link SCARA of 000_cb2befaef27a0e58.txt, Sec. 6 (see README.md).
+/// The horizontal two-link SCARA of Lee (2008), Sec. 6 (see README.md).
 
 #include <memory>
 #include <vector>
@@ -11,8 +11,8 @@
 
 namespace lb {
 
-/// SCARA parameters. Defaults: seed-notes.md (000, SCARA). Both joints revolute about the
-/// vertical; gravity along the joint axes gives no gravity torque.
+/// SCARA parameters. Defaults: Lee (2008), Sec. 6, as read in README.md. Both joints revolute about
+/// the vertical; gravity along the joint axes gives no gravity torque.
 struct ScaraParams {
   double l1 = 0.35;          ///< m, link 1 length (joint 1 to joint 2).
   double l2 = 0.20;          ///< m, link 2 length (joint 2 to the tool).

@@ -1,5 +1,5 @@
 // The SCARA reference: the closed-form two-link equations of motion integrated with RK4.
-// Written from the textbook Lagrangian (seed-notes.md, 000 SCARA), not from the ModelSpec.
+// Written from the textbook Lagrangian (models/scara/README.md), not from the ModelSpec.
 
 #include <fmt/format.h>
 

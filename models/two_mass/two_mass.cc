@@ -162,7 +162,7 @@ ModelEntry TwoMassModelEntry() {
   ModelEntry e;
   e.name = "two_mass";
   e.summary =
-      "two-mass rotary stage of 001 ch. 8 (DC motor, 9.9 Hz soft shaft, LuGre friction, "
+      "two-mass rotary stage of Yakub et al. (2012) (DC motor, 9.9 Hz soft shaft, LuGre friction, "
       "10,000-count load encoder)";
   e.describe = [] { return Describer::Describe(TwoMassParams{}); };
   e.expand = ExpandParams<TwoMassParams>;

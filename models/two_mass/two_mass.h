@@ -1,8 +1,8 @@
 #pragma once
-/// The two-mass rotary positioning stage of 001_35ea7c096c4af53b.txt, ch. 8 (Yakub et al.,
-/// NCTF): a DC motor (eq. 22) drives a load through a soft torsional shaft (eqs. 23-25), with
-/// LuGre friction and a 10,000-count load encoder. Equations, parameters, sources and the
-/// chapter's inconsistencies: models/two_mass/README.md.
+/// The two-mass rotary positioning stage of the NCTF chapter (Yakub et al. 2012): a DC motor
+/// (eq. 22) drives a load through a soft torsional shaft (eqs. 23-25), with LuGre friction and a
+/// 10,000-count load encoder. Equations, parameters, sources and the chapter's inconsistencies:
+/// models/two_mass/README.md.
 
 #include <memory>
 #include <string>
@@ -16,7 +16,7 @@
 
 namespace lb {
 
-/// Two-mass parameters. Defaults: Table 1 of ch. 8 (seed-notes.md "001 ch. 8"); values the
+/// Two-mass parameters. Defaults: Table 1 of Yakub et al. (2012); values the
 /// chapter does not give (shaft damping, voltage limit, LuGre bristle constants, stiction
 /// level, motor encoder) are chosen and documented in README.md.
 struct TwoMassParams {

@@ -1,5 +1,5 @@
-// Conformance over every multibody model x realisation (architecture.md rule 8), engines and
-// the analytic reference alike (every realisation is a Dynamics behind the same
+// Conformance over every multibody model x realisation (design rule 8, bench/docs/design.md),
+// engines and the analytic reference alike (every realisation is a Dynamics behind the same
 // MultibodyModel): the same channel layouts everywhere; body poses that follow the spec's
 // kinematics; engines that follow the reference on the model's open-loop scenario inside a tube
 // scaled to h, converging at first order; and energy conserved (kinetic + gravity + springs)

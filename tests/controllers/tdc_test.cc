@@ -27,7 +27,7 @@ Driver MakeMappedVelocity(double wn, double zeta, double bhat, double ts) {
                 JointSetup(ts));
 }
 
-TEST_CASE("tdc: TdcToPid for wn = 10, zeta = 1, Ts = 0.005 (seed 000 Sec. 6)", "[tdc]") {
+TEST_CASE("tdc: TdcToPid for wn = 10, zeta = 1, Ts = 0.005 (Lee 2008, Sec. 6)", "[tdc]") {
   const PidGains g = TdcToPid(10, 1, 2, 0.005);
   REQUIRE(g.td == Approx(0.05));
   REQUIRE(g.ti == Approx(0.2));
@@ -89,7 +89,7 @@ Tracking TrackDoubleIntegrator(double ts) {
 }
 
 TEST_CASE("tdc: closed around a double integrator it follows the reference model", "[tdc]") {
-  // y_m(t) = 1 - (1 + wn t) exp(-wn t), the L -> 0 limit (seed-notes).
+  // y_m(t) = 1 - (1 + wn t) exp(-wn t), the L -> 0 limit of the reference model.
   const Tracking coarse = TrackDoubleIntegrator(0.004);
   const Tracking fine = TrackDoubleIntegrator(0.001);
   INFO("max |y - y_m|: " << coarse.max_err << " (Ts = 4 ms), " << fine.max_err << " (1 ms)");

@@ -24,7 +24,7 @@ namespace {
 using testing::BulletEngine;
 using testing::OdeEngine;
 
-// ---- The SCARA of seed-notes.md ("SCARA" section): horizontal two-link arm. ----
+// ---- The SCARA of Lee (2008) (models/scara/README.md): horizontal two-link arm. ----
 
 constexpr double kL1 = 0.35, kL2 = 0.20;    // m; l2 does not enter the dynamics (no payload).
 constexpr double kM1 = 11.17, kM2 = 6.82;   // kg.
@@ -62,7 +62,7 @@ ModelSpec ScaraSpec() {
   return spec;
 }
 
-/// Closed form of seed-notes.md: M(q) qdd + C(q, qd) qd = tau.
+/// Closed form (models/scara/README.md): M(q) qdd + C(q, qd) qd = tau.
 Eigen::Vector2d ScaraAcceleration(const Eigen::Vector2d& q, const Eigen::Vector2d& v,
                                   const Eigen::Vector2d& tau) {
   const double c2 = std::cos(q[1]);
@@ -260,7 +260,8 @@ TEMPLATE_TEST_CASE("engine SCARA dynamics match the closed form to first order",
   const double e05 = ScaraError<TestType>(5e-4);
   INFO(TestType::kName << " max joint-angle error: " << e2 << " (h = 2 ms), " << e1 << " (1 ms), "
                        << e05 << " (0.5 ms) rad");
-  // engines.md: 1.7e-3 rad (Bullet), 1.1e-3 (ODE) at h = 1 ms.
+  // Measured (models/bullet and models/ode READMEs): 1.7e-3 rad (Bullet), 1.1e-3 (ODE) at
+  // h = 1 ms.
   CHECK(e1 < 5e-3);
   CHECK(e1 > 1e-5);  // A first-order integrator: an exact match would mean a broken test.
   // First order: halving h halves the error, within 20 %.

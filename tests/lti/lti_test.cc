@@ -104,7 +104,7 @@ TEST_CASE("second-order underdamped: matches the closed-form step response", "[l
   CHECK(worst <= 1e-12);
 }
 
-TEST_CASE("default: the 000 Sec. 5 plant, DC gain 1, analytic step response", "[lti]") {
+TEST_CASE("default: the Lee (2008) Sec. 5 plant, DC gain 1, analytic step response", "[lti]") {
   const LtiParams p;
   const TransferFunction tf = EffectiveTransferFunction(p);
   CHECK(tf.num.back() / tf.den.back() == Approx(1.0).epsilon(1e-15));

@@ -21,8 +21,8 @@ using test::SimplifiedObject;
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180;
-// The chapter's Sec. 5 design (seed lines 3708-3729): m = -81.169 1/s, h = 61.6 rad/s; Table
-// 3's K_p, K_i imply u_r = 12 V (K = h/u_r = 5.133 rad/s per V).
+// The chapter's Sec. 5 design (Yakub et al. 2012): m = -81.169 1/s, h = 61.6 rad/s; Table 3's
+// K_p, K_i imply u_r = 12 V (K = h/u_r = 5.133 rad/s per V).
 constexpr double kAlpha2 = 81.169, kH = 61.6, kUr = 12, kK = kH / kUr;
 
 /// Steps a configured single-loop controller with y = (angle[, rate]), r; returns u.

@@ -15,7 +15,7 @@
 
 namespace lb::test {
 
-/// The simplified object K α₂/(s(s+α₂)) of seed 001 ch. 8 eq. (2) (state space eq. 3), times
+/// The simplified object K α₂/(s(s+α₂)) of Yakub et al. (2012), eq. (2) (state space eq. 3), times
 /// the resonance ω_r²/(s² + 2ζ_r ω_r s + ω_r²) of eq. (1) (Sec. 3.2) when resonance_hz > 0,
 /// integrated exactly over each step of `dt` with the input held (matrix exponential).
 /// States: θ_l (rad), θ̇_l (rad/s), and the resonance filter's q, q̇.

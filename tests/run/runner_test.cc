@@ -1,4 +1,4 @@
-// The runner's time semantics (architecture.md §1 rule 3): integer ticks, zero-order-held
+// The runner's time semantics (design rule 3, bench/docs/design.md): integer ticks, zero-order-held
 // commands, computation delay in physics steps, divergence that keeps the record.
 
 #include <catch2/catch.hpp>

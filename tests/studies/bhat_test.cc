@@ -1,4 +1,4 @@
-// The b-hat behaviour of 000_cb2befaef27a0e58.txt, asserted as the bands the paper states:
+// The b-hat behaviour of Lee (2008), asserted as the bands the paper states:
 // Sec. 5 on the LTI plant (simulation study) and Sec. 6 on the SCARA (shape of Figs. 7-9).
 
 #include <catch2/catch.hpp>
@@ -28,7 +28,7 @@ Outcome Run(const std::string& file, const std::vector<std::string>& overrides,
   return {run.diverged, sum.metrics};
 }
 
-TEST_CASE("000 Sec. 5: b-hat bands of the TDC on the LTI plant", "[studies]") {
+TEST_CASE("Lee (2008) Sec. 5: b-hat bands of the TDC on the LTI plant", "[studies]") {
   const std::string f = "lti_tdc_bhat_sweep.toml";
   // Paper: b-hat < 30 unstable.
   for (const char* b : {"10", "20"}) {
@@ -78,7 +78,7 @@ TEST_CASE("the SCARA b-hat bound of the sweep is max diag(M^-1) over q2", "[stud
   CHECK((*bhat)[1].value<double>().value() == Approx(b2).margin(1e-2));
 }
 
-TEST_CASE("000 Sec. 6: SCARA well-tuned band, overshoot growing with b-hat, payload worse",
+TEST_CASE("Lee (2008) Sec. 6: SCARA well-tuned band, overshoot growing with b-hat, payload worse",
           "[studies]") {
   const std::string f = "scara_bhat_sweep.toml";
   auto run = [&](const char* c, const char* payload) {

@@ -561,7 +561,7 @@ TEST_CASE("study: configuration errors stop before anything runs, a failed tunin
 // plant (label long: not in the default suite). Asserts the structure of Table 5 and the
 // chapter's qualitative claims the simulation is expected to reproduce; the whole table is
 // printed on failure.
-TEST_CASE("study: the shipped two_mass_table5 grid (001 ch. 8 Table 5)", "[.][long]") {
+TEST_CASE("study: the shipped two_mass_table5 grid (Yakub et al. 2012, Table 5)", "[.][long]") {
   TempDir dir("table5");
   StudyOptions o;
   o.study_path = kSource + "/bench/studies/two_mass_table5.toml";

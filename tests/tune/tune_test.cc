@@ -124,7 +124,7 @@ TEST_CASE("gain search: 1/(s(s+1)(s+2)) has K_u = 6, T_u = 2 pi/sqrt(2)", "[tune
   CHECK(r.tu == Approx(2 * kPi / w).epsilon(1e-4));
 }
 
-TEST_CASE("gain search: the 000 Sec. 5 plant at T_s = 2 ms and its Table 2 ZN row", "[tune]") {
+TEST_CASE("gain search: the Lee (2008) plant at T_s = 2 ms and its Table 2 ZN row", "[tune]") {
   // G(s) = 1/((1+s)(1+0.2s)(1+0.05s)(1+0.01s)): continuous K_u = 25.25 at w = 10 rad/s; the
   // 2 ms sample-and-hold (lag w T_s/2) lowers it to 24.755 (T_u = 0.6346 s).
   const std::string text =
@@ -152,7 +152,7 @@ TEST_CASE("gain search: the 000 Sec. 5 plant at T_s = 2 ms and its Table 2 ZN ro
   CHECK(r.ku == Approx(magnitude(ws)).epsilon(1e-4));
   CHECK(r.tu == Approx(2 * kPi / ws).epsilon(1e-4));
   CHECK(r.ku == Approx(magnitude(wc)).epsilon(0.03));
-  // 000 Table 2, "Ziegler-Nichols Freq": K = 15.0, T_I = 0.31, T_D = 0.08 (rounded, from the
+  // Lee (2008) Table 2, "Ziegler-Nichols Freq": K = 15.0, T_I = 0.31, T_D = 0.08 (rounded, from the
   // continuous plant) — the classic ZN row.
   const PidGains g = PidGainsFromRule("zn_classic", r.ku, r.tu);
   CHECK(g.k == Approx(15.0).epsilon(0.015));
@@ -280,10 +280,10 @@ TEST_CASE("rule tables give the published numbers", "[tune]") {
     double k, ti, td;
   };
   const Row rows[] = {
-      {"zn", ku / 1.7, tu / 2, tu / 8},          // seed 001 ch. 8 Table 2
+      {"zn", ku / 1.7, tu / 2, tu / 8},          // Yakub et al. (2012) Table 2
       {"zn_pi", ku / 2.2, tu / 1.2, 0},          // Luyben & Luyben ZN table
       {"zn_p", ku / 2, 0, 0},                    //
-      {"tl", ku / 2.2, 2.2 * tu, tu / 6.3},      // seed 001 ch. 8 Table 2
+      {"tl", ku / 2.2, 2.2 * tu, tu / 6.3},      // Yakub et al. (2012) Table 2
       {"tl_pi", ku / 3.2, 2.2 * tu, 0},          // Tyreus & Luyben 1992
       {"zn_classic", 0.6 * ku, tu / 2, tu / 8},  // Ziegler & Nichols 1942
       {"zn_classic_pi", 0.45 * ku, tu / 1.2, 0},

@@ -1,4 +1,4 @@
-// The tuners on the two-mass stage (001 ch. 8): `tune pid` against a discrete-time linear
+// The tuners on the two-mass stage (Yakub et al. 2012): `tune pid` against a discrete-time linear
 // analysis of the frictionless stage, the saturated limit cycle of the nominal stage, and
 // `tune nctf` end to end (experiment -> design -> the controller shipped in
 // bench/scenarios/two_mass_nctf_step.toml), with its bad-input messages.
@@ -127,8 +127,8 @@ TEST_CASE("tune pid: on the nominal stage the oscillation above K_u is held by t
   CHECK(largest_quiet < smallest_saturated);
   CHECK(r.ku >= largest_quiet);
   CHECK(r.ku <= smallest_saturated);
-  // Friction raises the small-signal K_u well above the linear 5.1 V/rad (seed line 3602:
-  // "Coulomb friction is known to increase the stability"); the period stays near 6 Hz.
+  // Friction raises the small-signal K_u well above the linear 5.1 V/rad (Yakub et al. 2012,
+  // Sec. 3.3: "Coulomb friction is known to increase the stability"); the period stays near 6 Hz.
   CHECK(r.ku > 10);
   CHECK(r.tu == Approx(0.165).epsilon(0.05));
 }

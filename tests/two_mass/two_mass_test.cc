@@ -1,4 +1,4 @@
-// The two-mass model (models/two_mass, seed 001 ch. 8) on every realisation (Bullet, ODE, the
+// The two-mass model (models/two_mass, Yakub et al. 2012) on every realisation (Bullet, ODE, the
 // hand-derived reference): shaft ringing frequency, static twist, blocked-rotor current step
 // against the closed form, LuGre stick and slip, encoder quantisation, the rate estimate,
 // voltage saturation, channel names and auto-pairing, parameter errors.
