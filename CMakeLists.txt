@@ -10,6 +10,10 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# Install layout (`cmake --install build --prefix P`): P/bin/loopbench and its data in
+# P/share/loopbench/ (bench/CMakeLists.txt).
+include(GNUInstallDirs)
+
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)

@@ -42,8 +42,24 @@ add_executable(loopbench app/main.cc app/list_command.cc app/describe_command.cc
                          app/run_command.cc app/render_command.cc app/sweep_command.cc
                          app/tune_command.cc)
 target_link_libraries(loopbench PRIVATE lb_run lb_tune lb_study CLI11::CLI11)
-target_compile_definitions(loopbench PRIVATE LB_SCENARIO_DIR="${LB_ROOT}/bench/scenarios")
 set_target_properties(loopbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# Where the binary finds its data (bench/app/list_command.cc, ScenarioDir): the installed data
+# folder relative to its own location (LB_DATA_FROM_BIN, e.g. ../share/loopbench), or, only
+# when it runs from this build folder (LB_BUILD_BIN_DIR), the source tree's bench/scenarios.
+file(RELATIVE_PATH lb_data_from_bin ${CMAKE_INSTALL_FULL_BINDIR}
+     ${CMAKE_INSTALL_FULL_DATADIR}/loopbench)
+target_compile_definitions(loopbench PRIVATE
+                           LB_DATA_FROM_BIN="${lb_data_from_bin}"
+                           LB_BUILD_BIN_DIR="${CMAKE_BINARY_DIR}"
+                           LB_SOURCE_SCENARIO_DIR="${LB_ROOT}/bench/scenarios")
+
+# `cmake --install build --prefix P`: P/bin/loopbench and P/share/loopbench/{scenarios,studies}
+# with every file in them (a scenario's `table` CSVs sit beside it; the studies name their
+# scenarios as ../scenarios/...). Nothing else is read at run time: fonts come from fontconfig
+# (Debian's fonts-dejavu-core), ffmpeg from PATH.
+install(TARGETS loopbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY scenarios studies DESTINATION ${CMAKE_INSTALL_DATADIR}/loopbench)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
   add_subdirectory(benchmarks)

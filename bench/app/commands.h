@@ -72,11 +72,14 @@ int TuneNctfCommand(const TuneArgs& args);
 
 // Shared by the commands.
 
-/// The shipped scenario folder: $LOOPBENCH_SCENARIOS if set, else the source tree's
-/// bench/scenarios.
+/// The shipped scenario folder: $LOOPBENCH_SCENARIOS if set; else, for the binary in the build
+/// folder it was built in only, the source tree's bench/scenarios; else the install's, found
+/// from the executable's own location (<prefix>/bin/loopbench ->
+/// <prefix>/share/loopbench/scenarios), so that an installed prefix can be moved.
 std::string ScenarioDir();
 
-/// The *.toml files of ScenarioDir(), sorted; none if the folder does not exist.
+/// The *.toml files of ScenarioDir(), sorted. Throws ConfigError naming the folder, how it was
+/// chosen and LOOPBENCH_SCENARIOS if there is none (the folder is missing or holds none).
 std::vector<std::filesystem::path> ShippedScenarios();
 
 /// The engines `--engine <engine>` selects for `scenario`: "" = the scenario's, "all" = every

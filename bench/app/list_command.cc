@@ -7,9 +7,11 @@
 #include <exception>
 #include <filesystem>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "bench/app/commands.h"
+#include "bench/core/error.h"
 #include "bench/scenario/scenario.h"
 #include "controllers/registry.h"
 #include "models/engines.h"
@@ -19,16 +21,63 @@ namespace lb {
 
 namespace fs = std::filesystem;
 
-std::string ScenarioDir() {
-  if (const char* env = std::getenv("LOOPBENCH_SCENARIOS")) return env;
-  return LB_SCENARIO_DIR;
+namespace {
+
+/// Where the shipped scenarios are looked for, and why there.
+struct ScenarioLookup {
+  fs::path dir;
+  std::string why;  ///< How `dir` was chosen, for the message when it holds no scenario.
+};
+
+/// The folder of the running executable (/proc/self/exe: links resolved), or empty.
+fs::path ExecutableDir() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path() : exe.parent_path();
 }
 
+/// $LOOPBENCH_SCENARIOS if set and not empty; else, for the binary in its build folder only,
+/// the source tree's bench/scenarios; else the install's data folder relative to the executable
+/// (<bin>/LB_DATA_FROM_BIN/scenarios: P/bin/loopbench -> P/share/loopbench/scenarios), which
+/// ShippedScenarios reports if it does not exist.
+ScenarioLookup LookUpScenarioDir() {
+  if (const char* env = std::getenv("LOOPBENCH_SCENARIOS"); env != nullptr && *env != '\0') {
+    return {env, "named by LOOPBENCH_SCENARIOS"};
+  }
+  const fs::path exe_dir = ExecutableDir();
+  std::error_code ec;
+  if (!exe_dir.empty() && fs::equivalent(exe_dir, LB_BUILD_BIN_DIR, ec)) {
+    return {LB_SOURCE_SCENARIO_DIR, "the source tree's, for the binary in its build folder"};
+  }
+  if (exe_dir.empty()) {
+    return {fs::path(LB_DATA_FROM_BIN) / "scenarios",
+            "the executable's own folder is unknown: /proc/self/exe does not read"};
+  }
+  return {(exe_dir / LB_DATA_FROM_BIN / "scenarios").lexically_normal(),
+          fmt::format("the install's, {}/scenarios from the executable's folder {}; only the "
+                      "binary in its build folder reads the source tree's bench/scenarios",
+                      LB_DATA_FROM_BIN, exe_dir.string())};
+}
+
+}  // namespace
+
+std::string ScenarioDir() { return LookUpScenarioDir().dir.string(); }
+
 std::vector<fs::path> ShippedScenarios() {
+  const ScenarioLookup where = LookUpScenarioDir();
   std::vector<fs::path> out;
-  if (!fs::is_directory(ScenarioDir())) return out;
-  for (const auto& e : fs::directory_iterator(ScenarioDir())) {
-    if (e.path().extension() == ".toml") out.push_back(e.path());
+  std::error_code ec;
+  const bool exists = fs::is_directory(where.dir, ec);
+  if (exists) {
+    for (const auto& e : fs::directory_iterator(where.dir)) {
+      if (e.path().extension() == ".toml") out.push_back(e.path());
+    }
+  }
+  if (out.empty()) {
+    throw ConfigError(fmt::format(
+        "no shipped scenario: {} {} ({}); set LOOPBENCH_SCENARIOS to a folder of scenario "
+        "files (an install has them in <prefix>/share/loopbench/scenarios)",
+        where.dir.string(), exists ? "holds no *.toml file" : "does not exist", where.why));
   }
   std::sort(out.begin(), out.end());
   return out;
