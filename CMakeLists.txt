@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(loopbench VERSION 0.1.0 LANGUAGES CXX)
+project(loopbench VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -9,6 +9,10 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+# Install layout (`cmake --install build --prefix P`): P/bin/loopbench and its data in
+# P/share/loopbench/ (bench/CMakeLists.txt).
+include(GNUInstallDirs)
 
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
