@@ -15,7 +15,17 @@ std::string Bounds::Describe() const {
   return fmt::format("{}{:g}, {:g}{}", lo_open ? "(" : "[", lo, hi, hi_open ? ")" : "]");
 }
 
+namespace {
+
+/// The source name of the nodes SetByPath puts in a table; WhereIs recognises it.
+constexpr std::string_view kSetOrigin = "from --set ";
+
+}  // namespace
+
 std::string WhereIs(const std::string& file, const toml::source_region& region) {
+  if (region.path && region.path->rfind(kSetOrigin, 0) == 0) {
+    return file.empty() ? *region.path : fmt::format("{} (applied to {})", *region.path, file);
+  }
   if (region.begin.line == 0) return file;
   return fmt::format("{}:{}:{}", file, region.begin.line, region.begin.column);
 }
@@ -245,37 +255,121 @@ std::vector<std::string> SplitKeyPath(const std::string& key) {
   return parts;
 }
 
-void SetByPath(toml::table* root, const std::string& path, const std::string& text) {
-  if (path.empty()) throw ConfigError("--set: empty key in '" + path + "=" + text + "'");
-  toml::table parsed;
-  try {
-    parsed = toml::parse(std::string_view("v = " + text), std::string_view("--set"));
-  } catch (const toml::parse_error&) {
-    // A bare word is taken as a string: --set physics.engine=ode.
-    toml::table t;
-    t.insert("v", text);
-    parsed = std::move(t);
+namespace {
+
+/// A TOML basic string holding `s` ("..." with \\, \" and control characters escaped).
+std::string TomlQuoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+      out += fmt::format("\\u{:04X}", static_cast<unsigned char>(c));
+    } else {
+      out += c;
+    }
   }
+  return out + "\"";
+}
+
+/// [A-Za-z_][A-Za-z0-9_-]*: the words `--set` takes as strings without quotes.
+bool IsPlainWord(const std::string& s) {
+  const auto letter = [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == '_';
+  };
+  if (s.empty() || !letter(s[0])) return false;
+  return std::all_of(s.begin() + 1, s.end(),
+                     [&](char c) { return letter(c) || (c >= '0' && c <= '9') || c == '-'; });
+}
+
+}  // namespace
+
+void SetByPath(toml::table* root, const std::string& path, const std::string& text) {
+  const std::string arg = path + "=" + text;
+  const std::string origin = std::string(kSetOrigin) + arg;
+  if (path.empty()) throw ConfigError("--set '" + arg + "': empty key; expected key.path=value");
   std::vector<std::string> parts;
   try {
     parts = SplitKeyPath(path);
   } catch (const ConfigError& e) {
-    throw ConfigError(std::string("--set: ") + e.what());
+    throw ConfigError("--set '" + arg + "': " + e.what());
   }
-  // Walk the parts, creating tables as needed.
-  toml::table* table = root;
-  for (size_t k = 0; k + 1 < parts.size(); ++k) {
-    toml::node* next = table->get(parts[k]);
+  // The assignment as a one-line TOML document named after the argument: every node the parser
+  // makes (the value and the tables of the dotted key) has the argument as its source.
+  std::string key;
+  for (const std::string& part : parts) {
+    if (!key.empty()) key += '.';
+    key += TomlQuoted(part);
+  }
+  toml::table doc;
+  try {
+    doc = toml::parse(std::string_view(key + " = " + text), std::string_view(origin));
+  } catch (const toml::parse_error& e) {
+    if (!IsPlainWord(text)) {
+      throw ConfigError(fmt::format(
+          "{}: {}: '{}' is not a TOML value ({}); write a number (0.5, 1e-3, inf), true or "
+          "false, an array ([0.5, 3]) or a table ({{ a = 1 }}); a string needs quotes unless it "
+          "is a plain word [A-Za-z_][A-Za-z0-9_-]*: --set '{}=\"...\"'",
+          origin, path, text, e.description(), path));
+    }
+    // A bare word is a string: --set physics.engine=ode.
+    doc = toml::parse(std::string_view(key + " = " + TomlQuoted(text)),
+                      std::string_view(origin));
+  }
+  // Exactly the one key path: a value such as "1\nx = 2" would set a second key.
+  const toml::table* check = &doc;
+  for (size_t k = 0; k < parts.size(); ++k) {
+    const toml::node* next = check && check->size() == 1 ? check->get(parts[k]) : nullptr;
     if (!next) {
-      table->insert(parts[k], toml::table{});
-      next = table->get(parts[k]);
+      throw ConfigError(fmt::format("{}: {}: '{}' is more than one TOML value; give one value",
+                                    origin, path, text));
     }
-    if (!next->is_table()) {
-      throw ConfigError("--set " + path + ": '" + parts[k] + "' is not a table");
-    }
-    table = next->as_table();
+    check = next->as_table();
   }
-  table->insert_or_assign(parts.back(), *parsed.get("v"));
+  // Merge the document's path into root: walk the tables root has, move in the rest.
+  toml::table* dst = root;
+  toml::table* src = &doc;
+  for (size_t k = 0; k < parts.size(); ++k) {
+    toml::node* from = src->get(parts[k]);
+    toml::node* to = dst->get(parts[k]);
+    if (k + 1 == parts.size() || !to) {
+      dst->insert_or_assign(parts[k], std::move(*from));
+      return;
+    }
+    if (!to->is_table()) {
+      std::string prefix;
+      for (size_t i = 0; i <= k; ++i) {
+        if (i) prefix += '.';
+        prefix += parts[i];
+      }
+      throw ConfigError(fmt::format("{}: '{}' is {}, not a table, so it has no key '{}'", origin,
+                                    prefix, TomlTypeName(*to), parts[k + 1]));
+    }
+    dst = to->as_table();
+    src = from->as_table();
+  }
+}
+
+void ApplyOverride(toml::table* root, const std::string& arg) {
+  // The first '=' outside quotes: a quoted key part may hold one (references."a=b".x=1).
+  size_t eq = std::string::npos;
+  char quote = 0;
+  for (size_t i = 0; i < arg.size() && eq == std::string::npos; ++i) {
+    if (quote) {
+      if (arg[i] == quote) quote = 0;
+    } else if (arg[i] == '"' || arg[i] == '\'') {
+      quote = arg[i];
+    } else if (arg[i] == '=') {
+      eq = i;
+    }
+  }
+  // An unterminated quote: split at the first '=' and let SplitKeyPath say what is wrong.
+  if (eq == std::string::npos && quote) eq = arg.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError("--set '" + arg + "': expected key.path=value");
+  }
+  SetByPath(root, arg.substr(0, eq), arg.substr(eq + 1));
 }
 
 std::string TomlToString(const toml::table& table) {

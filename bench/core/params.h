@@ -50,7 +50,9 @@ inline Bounds Range(double lo, double hi) { return {lo, hi, false, false}; }
 template <class T>
 concept HasValidate = requires(const T& t) { t.Validate(); };
 
-/// "file:line:col" of a node, or the file name alone when the node has no source.
+/// "file:line:col" of a node, or the file name alone when the node has no source. A node that a
+/// `--set` argument put there (SetByPath) is located by that argument instead:
+/// "from --set model.params.m2=abc (applied to file)".
 std::string WhereIs(const std::string& file, const toml::source_region& region);
 /// Type name of a TOML node for error messages.
 std::string TomlTypeName(const toml::node& node);
@@ -324,11 +326,20 @@ std::string FormatParamRows(const std::vector<ParamRow>& rows);
 /// unterminated quotes and stray characters.
 std::vector<std::string> SplitKeyPath(const std::string& key);
 
-/// Parses `text` (a TOML value, e.g. "0.5", "[1,2]", "\"bullet\"", or a bare word taken as a
-/// string) and sets it at the dotted `path` (SplitKeyPath: parts may be quoted) inside `root`,
-/// creating tables as needed.
-/// Used for `--set a.b=v`. Throws ConfigError on malformed input.
+/// Sets the TOML value `text` at the dotted key `path` (SplitKeyPath: parts may be quoted)
+/// inside `root`, creating tables as needed: what `--set path=text` does. `text` is parsed as a
+/// TOML value ("0.5", "[1, 2]", "\"a b\"", "true", "{ kp = 2 }"); a value that is not valid
+/// TOML but is a plain word, [A-Za-z_][A-Za-z0-9_-]*, is taken as that string
+/// (`physics.engine=ode`). Anything else that does not parse, or holds more than one value, is
+/// a ConfigError naming the argument, the key and the parse error. Every node set here (and
+/// every table created for it) carries the argument as its source, so WhereIs, and with it
+/// every later error about these keys, names the `--set` argument instead of the file.
+/// Throws ConfigError on malformed input or when a part of the path is not a table.
 void SetByPath(toml::table* root, const std::string& path, const std::string& text);
+
+/// One `--set` argument "key.path=value" (split at the first '=' outside quotes of the key),
+/// applied by SetByPath. Throws ConfigError naming the argument when it has no '=' or no key.
+void ApplyOverride(toml::table* root, const std::string& arg);
 
 /// Serializes a TOML table as text (keys in insertion order).
 std::string TomlToString(const toml::table& table);

@@ -65,13 +65,7 @@ void CheckDelay(const Scenario& s, const std::string& where) {
 
 Scenario ParseRoot(toml::table root, const std::string& file,
                    const std::vector<std::string>& overrides) {
-  for (const std::string& o : overrides) {
-    const size_t eq = o.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      throw ConfigError("--set '" + o + "': expected key.path=value");
-    }
-    SetByPath(&root, o.substr(0, eq), o.substr(eq + 1));
-  }
+  for (const std::string& o : overrides) ApplyOverride(&root, o);
   Scenario s;
   s.source_file = file;
   s.name = std::filesystem::path(file).stem().string();

@@ -166,9 +166,11 @@ struct Scenario {
   int64_t TotalSteps() const;       ///< duration / step.
 };
 
-/// Reads, overrides (`--set a.b=v`, applied before reading) and validates a scenario file:
-/// every section strictly, model and controller parameters against their registries,
-/// periods as whole multiples of the physics step. Throws ConfigError with file:line:col.
+/// Reads, overrides (`--set a.b=v`, each applied by ApplyOverride before reading) and validates
+/// a scenario file: every section strictly, model and controller parameters against their
+/// registries, periods as whole multiples of the physics step. Throws ConfigError with
+/// file:line:col for what the file says, and naming the `--set` argument for what an override
+/// set ("from --set model.params.m2=abc (applied to file): model.params.m2: ...").
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
 
 /// Same from TOML text (for tests); `file` names it in messages.
