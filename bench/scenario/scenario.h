@@ -159,7 +159,7 @@ struct Scenario {
       key = key.substr(0, dot);
     }
   }
-  std::string base_dir;     ///< Directory for relative paths (tables).
+  std::string base_dir;     ///< Directory relative table paths are resolved against.
 
   int64_t StepsPerControl() const;  ///< Controller period in physics steps.
   int64_t StepsPerRecord() const;   ///< Record period in physics steps.
@@ -177,7 +177,9 @@ Scenario LoadScenario(const std::string& path, const std::vector<std::string>& o
 Scenario ParseScenario(const std::string& text, const std::string& file,
                        const std::vector<std::string>& overrides = {});
 
-/// The full effective scenario as TOML (every default written out).
+/// The full effective scenario as TOML (every default written out), in a form that re-runs
+/// from any working directory and any folder: a relative table `file` is written resolved
+/// against `base_dir` and made absolute (lexically normal).
 toml::table ScenarioToToml(const Scenario& s);
 
 /// Reads a [controller] table strictly: `type` (a registered controller), `period` (s, >= 0;
