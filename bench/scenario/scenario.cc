@@ -65,13 +65,7 @@ void CheckDelay(const Scenario& s, const std::string& where) {
 
 Scenario ParseRoot(toml::table root, const std::string& file,
                    const std::vector<std::string>& overrides) {
-  for (const std::string& o : overrides) {
-    const size_t eq = o.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      throw ConfigError("--set '" + o + "': expected key.path=value");
-    }
-    SetByPath(&root, o.substr(0, eq), o.substr(eq + 1));
-  }
+  for (const std::string& o : overrides) ApplyOverride(&root, o);
   Scenario s;
   s.source_file = file;
   s.name = std::filesystem::path(file).stem().string();
@@ -275,6 +269,18 @@ Scenario LoadScenario(const std::string& path, const std::vector<std::string>& o
 
 toml::table ScenarioToToml(const Scenario& s) {
   Scenario copy = s;
+  // Table files as the run opened them (Source::Build), absolute: the text re-runs from
+  // anywhere.
+  for (auto* sources : {&copy.references, &copy.disturbances}) {
+    for (auto& [channel, spec] : *sources) {
+      if (spec.type != "table" || spec.file.empty()) continue;
+      std::filesystem::path file(spec.file);
+      if (file.is_relative() && !s.base_dir.empty()) {
+        file = std::filesystem::path(s.base_dir) / file;
+      }
+      spec.file = std::filesystem::absolute(file).lexically_normal().string();
+    }
+  }
   toml::table root;
   TomlWriter w(&root);
   w.Visit("name", &copy.name, "", "");

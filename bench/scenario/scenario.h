@@ -159,23 +159,27 @@ struct Scenario {
       key = key.substr(0, dot);
     }
   }
-  std::string base_dir;     ///< Directory for relative paths (tables).
+  std::string base_dir;     ///< Directory relative table paths are resolved against.
 
   int64_t StepsPerControl() const;  ///< Controller period in physics steps.
   int64_t StepsPerRecord() const;   ///< Record period in physics steps.
   int64_t TotalSteps() const;       ///< duration / step.
 };
 
-/// Reads, overrides (`--set a.b=v`, applied before reading) and validates a scenario file:
-/// every section strictly, model and controller parameters against their registries,
-/// periods as whole multiples of the physics step. Throws ConfigError with file:line:col.
+/// Reads, overrides (`--set a.b=v`, each applied by ApplyOverride before reading) and validates
+/// a scenario file: every section strictly, model and controller parameters against their
+/// registries, periods as whole multiples of the physics step. Throws ConfigError with
+/// file:line:col for what the file says, and naming the `--set` argument for what an override
+/// set ("from --set model.params.m2=abc (applied to file): model.params.m2: ...").
 Scenario LoadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
 
 /// Same from TOML text (for tests); `file` names it in messages.
 Scenario ParseScenario(const std::string& text, const std::string& file,
                        const std::vector<std::string>& overrides = {});
 
-/// The full effective scenario as TOML (every default written out).
+/// The full effective scenario as TOML (every default written out), in a form that re-runs
+/// from any working directory and any folder: a relative table `file` is written resolved
+/// against `base_dir` and made absolute (lexically normal).
 toml::table ScenarioToToml(const Scenario& s);
 
 /// Reads a [controller] table strictly: `type` (a registered controller), `period` (s, >= 0;
