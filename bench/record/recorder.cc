@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "bench/core/error.h"
@@ -51,18 +52,17 @@ void WriteFileAtomically(const std::string& path, const std::string& text) {
 
 void WriteCsv(const Recording& rec, const std::string& path) {
   std::string out;
-  out.reserve((rec.channels.size() + 1) * 24 * (rec.rows() + 1));
+  out.reserve((rec.channels.size() + 1) * 20 * (rec.rows() + 1));
   out += "\"time\"";
   for (const Channel& c : rec.channels) out += ",\"" + c.name + "\"";
   out += '\n';
-  char buf[32];
+  // fmt's "{}" of a double is the shortest text that strtod reads back to the same double
+  // (Dragonbox), independent of the locale; NaN and infinities come out as "nan", "-nan",
+  // "inf", "-inf", which strtod (ReadCsv) reads.
+  auto it = std::back_inserter(out);
   for (size_t r = 0; r < rec.rows(); ++r) {
-    std::snprintf(buf, sizeof buf, "%.17g", rec.time[r]);
-    out += buf;
-    for (const auto& col : rec.columns) {
-      std::snprintf(buf, sizeof buf, ",%.17g", col[r]);
-      out += buf;
-    }
+    fmt::format_to(it, "{}", rec.time[r]);
+    for (const auto& col : rec.columns) fmt::format_to(it, ",{}", col[r]);
     out += '\n';
   }
   WriteFileAtomically(path, out);
@@ -74,6 +74,7 @@ Recording ReadCsv(const std::string& path) {
   Recording rec;
   std::string line;
   if (!std::getline(in, line)) throw ConfigError(fmt::format("{}:1: empty file", path));
+  if (!line.empty() && line.back() == '\r') line.pop_back();  // CRLF line ends
   {
     std::stringstream ss(line);
     std::string cell;
@@ -97,6 +98,7 @@ Recording ReadCsv(const std::string& path) {
   size_t line_no = 1;
   while (std::getline(in, line)) {
     ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
     const char* p = line.c_str();
     char* end = nullptr;
@@ -124,6 +126,10 @@ Recording ReadCsv(const std::string& path) {
         }
         ++p;
       }
+    }
+    if (*p != '\0') {
+      throw ConfigError(fmt::format("{}:{}: column {}: expected a number, got '{}'", path,
+                                    line_no, rec.channels.size() + 1, p));
     }
   }
   return rec;

@@ -36,12 +36,15 @@ class Recorder {
 };
 
 /// Writes `rec` as CSV (FMI cross-check layout: first column "time", one header line of
-/// quoted names, comma separated, numbers as %.17g) to `path` through a temporary file renamed
-/// when complete, so an interrupted write never leaves a complete-looking file.
+/// quoted names, comma separated) to `path` through a temporary file renamed when complete,
+/// so an interrupted write never leaves a complete-looking file. Each number is the shortest
+/// text that reads back (strtod) to the same double, e.g. 0.1 rather than
+/// 0.10000000000000001, 1e-05, 1.5e+300; non-finite values are nan, -nan, inf, -inf.
 void WriteCsv(const Recording& rec, const std::string& path);
 
-/// Reads a CSV written by WriteCsv (units are not in the CSV: channels get names only).
-/// Throws ConfigError naming the file and line on malformed input.
+/// Reads a CSV written by WriteCsv, or by its earlier %.17g form: any number strtod reads,
+/// nan and inf included (units are not in the CSV: channels get names only). Throws
+/// ConfigError naming the file, line and column on malformed input.
 Recording ReadCsv(const std::string& path);
 
 /// Writes `text` to `path` through a temporary file and a rename.
