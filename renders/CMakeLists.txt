@@ -1,7 +1,7 @@
 # lb_renders: headless pictures of a run. The 3-D scene from a ModelSpec's visuals (OSMesa
 # GL context now, EGL surfaceless later: gl_context.h), the live trace overlay, frame sinks
 # (PNG, H.264 MP4 through the ffmpeg program) and PLplot trace plots.
-# Dependency rule (architecture.md): renders see only the spec and poses (lb_spec) and
+# Dependency rule: renders see only the spec and poses (lb_spec) and
 # recorded signals (the header-only Recording struct); never a Plant or an engine.
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET GLOBAL osmesa)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET GLOBAL plplot)

@@ -46,7 +46,7 @@ class OsMesaContext : public GlContext {
                            0};
     context_ = OSMesaCreateContextAttribs(attribs, nullptr);
     if (!context_) {
-      // Older Mesa without the attribute entry point: the plain call of engines.md.
+      // Older Mesa without the attribute entry point: the plain call.
       context_ = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
     }
     if (!context_) {

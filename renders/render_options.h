@@ -21,8 +21,8 @@ struct RenderOptions {
   std::vector<double> up;               ///< World up direction on screen; empty = +z.
   double fov_deg = 0;                   ///< Vertical field of view (deg); 0 = the default (35).
   std::vector<double> background{0.955, 0.960, 0.968};  ///< RGB 0..1.
-  std::vector<std::string> signals;  ///< Overlay channels; empty = references with outputs,
-                                     ///< and commands.
+  std::vector<std::string> signals;  ///< Overlay channels; empty = the measured quantities
+                                     ///< (with their references), then the commands.
   bool overlay = true;               ///< Trace panel and caption in the video.
   double trace_window = 0;           ///< s; > 0: the panel shows the last trace_window seconds.
   bool frames = false;               ///< Also write every frame to frames/frame_NNNNNN.png.
@@ -53,7 +53,7 @@ struct RenderOptions {
     a->Visit("fov_deg", &fov_deg, "deg", "vertical field of view; 0 = default (35)", Range(0, 170));
     a->Visit("background", &background, "-", "background colour [r, g, b], 0..1", Range(0, 1));
     a->Visit("signals", &signals, "-",
-             "channels in the trace panel; [] = references with outputs, and commands");
+             "channels in the trace panel; [] = measured quantities, then commands");
     a->Visit("overlay", &overlay, "-", "draw the trace panel and caption into the video");
     a->Visit("trace_window", &trace_window, "s",
              "> 0: the trace panel scrolls over the last trace_window seconds; 0 = whole run",

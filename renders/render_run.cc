@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -475,12 +476,23 @@ RenderResult RenderParity(const ModelSpec& spec, const RenderOptions& options, c
     }
   }
   if (options.overlay) {
-    // Only the tracking (or output) groups: commands of several engines would crowd it.
+    // Only the output groups, each with the reference and the true output (the measured one
+    // where there is no truth): commands, and measured next to true traces, of several
+    // engines would crowd it.
     std::vector<SignalGroup> groups = OverlayGroups(*engines[0].recording, units, options.signals);
     if (options.signals.empty()) {
       std::erase_if(groups, [](const SignalGroup& g) {
         return !g.traces.empty() && g.traces[0].role == TraceRole::kCommand;
       });
+      for (SignalGroup& g : groups) {
+        const bool truth = std::any_of(g.traces.begin(), g.traces.end(), [](const GroupTrace& t) {
+          return t.role == TraceRole::kTrue;
+        });
+        if (truth) {
+          std::erase_if(g.traces,
+                        [](const GroupTrace& t) { return t.role == TraceRole::kMeasured; });
+        }
+      }
     }
     composer.SetPanel(std::make_unique<TracePanel>(
         sources, groups, EndTime(info, *engines[0].recording), options.trace_window));

@@ -52,74 +52,130 @@ std::vector<Parsed> Parse(const Recording& rec) {
   return out;
 }
 
-int Column(const Recording& rec, const std::string& role, const ChannelName& n) {
-  return FindChannel(rec, role + "/" + n.element + "/" + n.quantity);
+// The channels of one element and quantity E/Q, by role (-1 where not recorded).
+struct Quantity {
+  ChannelName name;  ///< element and quantity (role: of the first channel of E/Q)
+  int r = -1, y = -1, x = -1, u = -1;
+  int first = -1;  ///< First column of E/Q in the recording (order of appearance).
+};
+
+// What the recording holds per E/Q, in the order each E/Q first appears.
+std::vector<Quantity> Quantities(const std::vector<Parsed>& parsed) {
+  std::vector<Quantity> out;
+  std::map<std::string, size_t> index;
+  for (const Parsed& p : parsed) {
+    const std::string& role = p.name.role;
+    if (role != "r" && role != "y" && role != "x" && role != "u") continue;
+    const std::string key = p.name.element + "/" + p.name.quantity;
+    auto it = index.find(key);
+    if (it == index.end()) {
+      it = index.emplace(key, out.size()).first;
+      out.push_back(Quantity{p.name, -1, -1, -1, -1, p.column});
+    }
+    Quantity& q = out[it->second];
+    int* slot = role == "r" ? &q.r : role == "y" ? &q.y : role == "x" ? &q.x : &q.u;
+    if (*slot < 0) *slot = p.column;
+  }
+  return out;
 }
 
-SignalGroup TrackingGroup(const Recording& rec, const UnitMap& units, const Parsed& r,
-                          bool measured, bool truth) {
+// A quantity the run measures: y/E/Q, or a reference tracked on its truth alone (r and x,
+// no y). A reference with neither y nor x is a command source (with u/E/Q) or stands alone.
+bool IsOutput(const Quantity& q) { return q.y >= 0 || (q.r >= 0 && q.x >= 0); }
+bool IsCommandSource(const Quantity& q) { return !IsOutput(q) && q.r >= 0 && q.u >= 0; }
+
+// One output: its reference (if any), measured and true channels ("E_Q", "E Q").
+SignalGroup OutputGroup(const Recording& rec, const UnitMap& units, const Quantity& q) {
   SignalGroup g;
-  g.id = SafeId(r.name.element + "_" + r.name.quantity);
-  g.title = r.name.element + " " + r.name.quantity;
-  g.unit = ChannelUnit(rec, r.column, units);
-  g.traces.push_back({r.column, -1, "reference", TraceRole::kReference});
-  const int y = Column(rec, "y", r.name), x = Column(rec, "x", r.name);
-  if (measured && y >= 0) g.traces.push_back({y, -1, "measured", TraceRole::kMeasured});
-  if (truth && x >= 0) g.traces.push_back({x, -1, "true", TraceRole::kTrue});
+  g.id = SafeId(q.name.element + "_" + q.name.quantity);
+  g.title = q.name.element + " " + q.name.quantity;
+  const int any = q.r >= 0 ? q.r : q.y >= 0 ? q.y : q.x;
+  g.unit = ChannelUnit(rec, any, units);
+  if (q.r >= 0) g.traces.push_back({q.r, -1, "reference", TraceRole::kReference});
+  if (q.y >= 0) g.traces.push_back({q.y, -1, "measured", TraceRole::kMeasured});
+  if (q.x >= 0) g.traces.push_back({q.x, -1, "true", TraceRole::kTrue});
   return g;
 }
 
-// Per element without a reference: its y and x channels of the element's first unit.
+// The output groups: first those with a reference (the tracked outputs, in the order of
+// the references), then the other measured quantities in recording order; then a reference
+// that is neither tracked nor a command source, on its own.
 std::vector<SignalGroup> OutputGroups(const Recording& rec, const UnitMap& units,
-                                      const std::vector<Parsed>& parsed) {
+                                      const std::vector<Parsed>& parsed,
+                                      const std::vector<Quantity>& quantities) {
   std::vector<SignalGroup> out;
-  std::vector<std::string> referenced;
   for (const Parsed& p : parsed) {
-    if (p.name.role == "r") referenced.push_back(p.name.element);
+    if (p.name.role != "r") continue;
+    for (const Quantity& q : quantities) {
+      if (q.r == p.column && IsOutput(q)) out.push_back(OutputGroup(rec, units, q));
+    }
   }
-  std::map<std::string, size_t> index;
-  for (const Parsed& p : parsed) {
-    if (p.name.role != "y" && p.name.role != "x") continue;
-    if (std::find(referenced.begin(), referenced.end(), p.name.element) != referenced.end()) {
-      continue;
-    }
-    const std::string unit = ChannelUnit(rec, p.column, units);
-    auto it = index.find(p.name.element);
-    if (it == index.end()) {
-      index[p.name.element] = out.size();
-      SignalGroup g;
-      g.id = SafeId(p.name.element + "_" + p.name.quantity);
-      g.title = p.name.element + " " + p.name.quantity;
-      g.unit = unit;
-      out.push_back(g);
-      it = index.find(p.name.element);
-    }
-    SignalGroup& g = out[it->second];
-    if (g.unit != unit) continue;
-    // A group of several quantities (x, y, z of a point) is titled by the element alone.
-    const ChannelName first =
-        SplitChannelName(rec.channels[g.traces.empty() ? p.column : g.traces[0].column].name);
-    if (first.quantity != p.name.quantity) {
-      g.title = p.name.element;
-      g.id = SafeId(p.name.element);
-    }
-    const bool truth = p.name.role == "x";
-    g.traces.push_back({p.column, -1, rec.channels[p.column].name,
-                        truth ? TraceRole::kTrue : TraceRole::kMeasured});
+  for (const Quantity& q : quantities) {
+    if (IsOutput(q) && q.r < 0) out.push_back(OutputGroup(rec, units, q));
   }
-  // Traces of a one-quantity group are labelled by role.
-  for (SignalGroup& g : out) {
-    bool one_quantity = true;
-    for (const GroupTrace& t : g.traces) {
-      if (SplitChannelName(rec.channels[t.column].name).quantity !=
-          SplitChannelName(rec.channels[g.traces[0].column].name).quantity) {
-        one_quantity = false;
-      }
-    }
-    if (!one_quantity) continue;
-    for (GroupTrace& t : g.traces) t.label = t.role == TraceRole::kTrue ? "true" : "measured";
+  for (const Quantity& q : quantities) {
+    if (q.r >= 0 && !IsOutput(q) && !IsCommandSource(q)) out.push_back(OutputGroup(rec, units, q));
   }
   return out;
+}
+
+// The commands u/*, then, in the same order, the references they are the open-loop output of
+// (r/E/Q of a command source), labelled by channel name. Commands first: they keep the first
+// colours and a legend that runs out of room drops references, not commands.
+std::vector<GroupTrace> CommandTraces(const Recording& rec, const std::vector<Parsed>& parsed,
+                                      const std::vector<Quantity>& quantities) {
+  std::vector<GroupTrace> out, sources;
+  for (const Parsed& p : parsed) {
+    if (p.name.role != "u") continue;
+    out.push_back({p.column, -1, rec.channels[p.column].name, TraceRole::kCommand});
+    for (const Quantity& q : quantities) {
+      if (q.u == p.column && IsCommandSource(q)) {
+        sources.push_back({q.r, -1, rec.channels[q.r].name, TraceRole::kReference});
+      }
+    }
+  }
+  out.insert(out.end(), sources.begin(), sources.end());
+  return out;
+}
+
+// True channels x/E/Q of quantities that are not outputs (a motor's angle and current, a
+// tool point, an actuator's effort, a transfer function's states), per element and unit:
+// "E_Q" for one quantity, "E" (title E) for several; labelled by channel name.
+std::vector<SignalGroup> StateGroups(const Recording& rec, const UnitMap& units,
+                                     const std::vector<Quantity>& quantities) {
+  std::vector<SignalGroup> out;
+  std::vector<std::string> quantity_of;  // per group: its quantity, "" once mixed
+  for (const Quantity& q : quantities) {
+    if (q.x < 0 || IsOutput(q)) continue;
+    const std::string unit = ChannelUnit(rec, q.x, units);
+    size_t g = 0;
+    while (g < out.size() &&
+           !(SplitChannelName(rec.channels[out[g].traces[0].column].name).element ==
+                 q.name.element &&
+             out[g].unit == unit)) {
+      ++g;
+    }
+    if (g == out.size()) {
+      out.push_back(SignalGroup{SafeId(q.name.element + "_" + q.name.quantity),
+                                q.name.element + " " + q.name.quantity, unit, {}});
+      quantity_of.push_back(q.name.quantity);
+    } else if (quantity_of[g] != q.name.quantity) {
+      out[g].id = SafeId(q.name.element);
+      out[g].title = q.name.element;
+      quantity_of[g].clear();
+    }
+    out[g].traces.push_back({q.x, -1, rec.channels[q.x].name, TraceRole::kTrue});
+  }
+  return out;
+}
+
+// Group ids name files (plots/<id>.png): a repeated id gets "_2", "_3", ...
+void MakeIdsUnique(std::vector<SignalGroup>* groups) {
+  std::map<std::string, int> seen;
+  for (SignalGroup& g : *groups) {
+    const int n = ++seen[g.id];
+    if (n > 1) g.id = fmt::format("{}_{}", g.id, n);
+  }
 }
 
 // Overlay legends are short: commands of one quantity are titled "<quantity> commands" and
@@ -134,7 +190,19 @@ void ShortenCommandLabels(const Recording& rec, std::vector<SignalGroup>* groups
     }
     if (!same) continue;
     g.title = q + " commands";
-    for (GroupTrace& t : g.traces) t.label = SplitChannelName(rec.channels[t.column].name).element;
+    std::vector<std::string> elements;
+    for (const GroupTrace& t : g.traces) {
+      const std::string e = SplitChannelName(rec.channels[t.column].name).element;
+      if (std::find(elements.begin(), elements.end(), e) == elements.end()) elements.push_back(e);
+    }
+    for (GroupTrace& t : g.traces) {
+      const std::string e = SplitChannelName(rec.channels[t.column].name).element;
+      if (t.role != TraceRole::kReference) {
+        t.label = e;
+      } else {
+        t.label = elements.size() == 1 ? "reference" : e + " reference";
+      }
+    }
   }
 }
 
@@ -177,27 +245,26 @@ double TraceValue(const Recording& rec, const GroupTrace& t, size_t i) {
 
 std::vector<SignalGroup> PlotGroups(const Recording& rec, const UnitMap& units) {
   const std::vector<Parsed> parsed = Parse(rec);
-  std::vector<SignalGroup> out;
+  const std::vector<Quantity> quantities = Quantities(parsed);
+  std::vector<SignalGroup> out = OutputGroups(rec, units, parsed, quantities);
   std::vector<GroupTrace> errors;
   for (const Parsed& p : parsed) {
     if (p.name.role != "r") continue;
-    out.push_back(TrackingGroup(rec, units, p, true, true));
-    const int x = Column(rec, "x", p.name), y = Column(rec, "y", p.name);
-    const int output = x >= 0 ? x : y;
-    if (output >= 0) {
-      errors.push_back(
-          {p.column, output,
-           fmt::format("{} {}: r - {}", p.name.element, p.name.quantity, x >= 0 ? "x" : "y"),
-           TraceRole::kError});
+    for (const Quantity& q : quantities) {
+      if (q.r != p.column || !IsOutput(q)) continue;
+      errors.push_back({q.r, q.x >= 0 ? q.x : q.y,
+                        fmt::format("{} {}: r - {}", q.name.element, q.name.quantity,
+                                    q.x >= 0 ? "x" : "y"),
+                        TraceRole::kError});
     }
   }
-  const std::vector<SignalGroup> outputs = OutputGroups(rec, units, parsed);
-  out.insert(out.end(), outputs.begin(), outputs.end());
-  AddByUnit(rec, units, "commands", "commands", RoleTraces(parsed, rec, "u", TraceRole::kCommand),
-            &out);
+  AddByUnit(rec, units, "commands", "commands", CommandTraces(rec, parsed, quantities), &out);
   AddByUnit(rec, units, "errors", "tracking errors", errors, &out);
+  const std::vector<SignalGroup> states = StateGroups(rec, units, quantities);
+  out.insert(out.end(), states.begin(), states.end());
   AddByUnit(rec, units, "disturbances", "disturbances",
             RoleTraces(parsed, rec, "w", TraceRole::kOther), &out);
+  MakeIdsUnique(&out);
   return out;
 }
 
@@ -207,21 +274,17 @@ std::vector<SignalGroup> OverlayGroups(const Recording& rec, const UnitMap& unit
   const std::vector<Parsed> parsed = Parse(rec);
   std::vector<SignalGroup> out;
   if (signals.empty()) {
-    std::vector<SignalGroup> tracking;
-    for (const Parsed& p : parsed) {
-      if (p.name.role != "r") continue;
-      const bool has_x = Column(rec, "x", p.name) >= 0;
-      tracking.push_back(TrackingGroup(rec, units, p, !has_x, has_x));
-    }
-    if (tracking.empty()) tracking = OutputGroups(rec, units, parsed);
-    const std::vector<GroupTrace> commands = RoleTraces(parsed, rec, "u", TraceRole::kCommand);
+    const std::vector<Quantity> quantities = Quantities(parsed);
+    std::vector<SignalGroup> outputs = OutputGroups(rec, units, parsed, quantities);
+    if (outputs.empty()) outputs = StateGroups(rec, units, quantities);
+    std::vector<SignalGroup> commands;
+    AddByUnit(rec, units, "commands", "commands", CommandTraces(rec, parsed, quantities),
+              &commands);
     const int room = std::max(1, max_groups - (commands.empty() ? 0 : 1));
-    for (int i = 0; i < static_cast<int>(tracking.size()) && i < room; ++i) {
-      out.push_back(tracking[i]);
+    for (int i = 0; i < static_cast<int>(outputs.size()) && i < room; ++i) {
+      out.push_back(outputs[i]);
     }
-    std::vector<SignalGroup> by_unit;
-    AddByUnit(rec, units, "commands", "commands", commands, &by_unit);
-    if (!by_unit.empty()) out.push_back(by_unit[0]);
+    if (!commands.empty()) out.push_back(commands[0]);
     ShortenCommandLabels(rec, &out);
     return out;
   }

@@ -44,20 +44,29 @@ std::string ChannelUnit(const Recording& rec, int c, const UnitMap& units);
 /// Value of a trace at row `i` (the difference for error traces).
 double TraceValue(const Recording& rec, const GroupTrace& trace, size_t i);
 
-/// Groups of the trace plots, in this order:
-/// - per reference r/E/Q: r/E/Q with y/E/Q and x/E/Q where recorded ("E_Q");
-/// - per element without a reference, its measured and true channels of its first unit
-///   (open-loop runs: "joint1_angle", "tool");
-/// - commands u/* ("commands", one group per unit);
-/// - tracking errors r - x (or r - y without truth) per reference ("errors", per unit);
+/// Groups of the trace plots: what the run measures first, then what drove it. In order:
+/// - per measured quantity E/Q (y/E/Q, or a reference r/E/Q tracked on its truth x/E/Q alone):
+///   r/E/Q if any, y/E/Q, x/E/Q ("E_Q"); those with a reference first, in reference order,
+///   then the others in recording order;
+/// - a reference with no output and no command of its own E/Q, alone ("E_Q");
+/// - commands u/* ("commands", one group per unit), then the references they are the
+///   open-loop output of: r/E/Q with u/E/Q and no y/E/Q or x/E/Q (a command source), which
+///   is drawn with its command and never as a group of its own;
+/// - tracking errors r - x (or r - y without truth) per tracked reference ("errors", per unit);
+/// - the true channels of quantities nothing measures (a motor's angle, rate and current, an
+///   actuator's effort, a tool point, a transfer function's states), per element and unit
+///   ("E_Q", or "E" for several quantities such as a point's x, y, z);
 /// - disturbances w/* ("disturbances", per unit).
+/// Every recorded channel is in exactly one group (errors aside); ids are unique.
 std::vector<SignalGroup> PlotGroups(const Recording& rec, const UnitMap& units = {});
 
-/// Groups of the live trace panel. With `signals` empty: the reference groups with the true
-/// output (else the measured one), or without references the output groups, up to
-/// `max_groups` - 1, then the commands. Otherwise the named channels, grouped by element and
-/// quantity across r/y/x (r/joint1/angle with x/joint1/angle), commands and disturbances by
-/// unit. Throws ConfigError naming `key` and the recorded channels for an unknown name.
+/// Groups of the live trace panel. With `signals` empty: the measured-quantity groups of
+/// PlotGroups (reference, measured, true), up to `max_groups` - 1 (without any, the groups of
+/// true channels), then the commands of the first unit with their command-source references
+/// ("<quantity> commands", labelled by element). Otherwise the named channels, grouped by
+/// element and quantity across r/y/x (r/joint1/angle with x/joint1/angle), commands and
+/// disturbances by unit. Throws ConfigError naming `key` and the recorded channels for an
+/// unknown name.
 std::vector<SignalGroup> OverlayGroups(const Recording& rec, const UnitMap& units,
                                        const std::vector<std::string>& signals, int max_groups = 4,
                                        const std::string& key = "render.signals");

@@ -11,4 +11,5 @@ if(NOT TARGET lb_renders)
 endif()
 lb_add_test(renders_test
   SOURCES options_test.cc scene_test.cc video_test.cc run_test.cc xy_plot_test.cc
+          signal_groups_test.cc
   LIBS lb_renders lb_models lb_run)

@@ -119,20 +119,22 @@ TEST_CASE("FrameTicks: frame k shows the tick nearest to k speed / fps", "[rende
   CHECK_THROWS_AS(FrameTicks(1, 1e-3, 30, -1), ConfigError);
 }
 
-TEST_CASE("Signal groups: references with outputs, commands, errors", "[renders][signals]") {
+TEST_CASE("Signal groups: outputs with references, commands, errors, states",
+          "[renders][signals]") {
   const Recording rec = test::StepRecording(1.0);
   const std::vector<SignalGroup> plots = PlotGroups(rec);
   std::vector<std::string> ids;
   for (const SignalGroup& g : plots) ids.push_back(g.id);
   CHECK(ids ==
-        std::vector<std::string>{"joint1_angle", "joint2_angle", "tool_x", "commands", "errors"});
+        std::vector<std::string>{"joint1_angle", "joint2_angle", "commands", "errors", "tool_x"});
   CHECK(plots[0].traces.size() == 3);  // r, y, x
   CHECK(plots[0].traces[0].role == TraceRole::kReference);
   CHECK(plots[0].AxisLabel() == "joint1 angle (rad)");
-  CHECK(plots[3].AxisLabel() == "commands (N*m)");
-  CHECK(plots[4].traces.size() == 2);
+  CHECK(plots[2].AxisLabel() == "commands (N*m)");
+  CHECK(plots[4].AxisLabel() == "x/tool/x (m)");  // a true state nothing measures
+  CHECK(plots[3].traces.size() == 2);
   // The error is r - x.
-  const GroupTrace& e = plots[4].traces[0];
+  const GroupTrace& e = plots[3].traces[0];
   CHECK(rec.channels[e.column].name == "r/joint1/angle");
   CHECK(rec.channels[e.minus].name == "x/joint1/angle");
   CHECK(TraceValue(rec, e, rec.rows() - 1) ==
@@ -142,8 +144,9 @@ TEST_CASE("Signal groups: references with outputs, commands, errors", "[renders]
 
   const std::vector<SignalGroup> overlay = OverlayGroups(rec, {}, {});
   REQUIRE(overlay.size() == 3);
-  CHECK(overlay[0].traces.size() == 2);  // reference and true
-  CHECK(overlay[0].traces[1].role == TraceRole::kTrue);
+  CHECK(overlay[0].traces.size() == 3);  // reference, measured, true
+  CHECK(overlay[0].traces[1].role == TraceRole::kMeasured);
+  CHECK(overlay[0].traces[2].role == TraceRole::kTrue);
   CHECK(overlay[2].title == "torque commands");
   CHECK(overlay[2].traces[0].label == "joint1");
 

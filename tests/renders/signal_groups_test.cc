@@ -1,0 +1,244 @@
+// The default signal groups of the plots and the trace panel on the channel sets of the
+// shipped scenarios (renders/README.md, "Signal groups"): a group per measured quantity
+// (y/E/Q with x/E/Q and its reference), then the commands, each with the reference it is the
+// open-loop output of; never a command source as a group of its own.
+
+#include <catch2/catch.hpp>
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "bench/core/signal.h"
+#include "bench/run/runner.h"
+#include "bench/scenario/scenario.h"
+#include "renders/signal_groups.h"
+
+namespace lb {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string ShippedScenario(const std::string& name) {
+  return std::string(LB_SOURCE_DIR) + "/bench/scenarios/" + name + ".toml";
+}
+
+// The channels a shipped scenario records on its reference realisation, with their units,
+// as a two-row recording (the groups depend on the channels alone).
+Recording ChannelsOf(const std::string& path) {
+  const Scenario s = LoadScenario(path);
+  const RunSetup setup = BuildRun(s, "reference");
+  Recording rec;
+  rec.channels = setup.recorded;
+  rec.time = {0.0, 1.0};
+  rec.columns.assign(rec.channels.size(), std::vector<double>{0.0, 1.0});
+  return rec;
+}
+
+std::vector<std::string> Ids(const std::vector<SignalGroup>& groups) {
+  std::vector<std::string> out;
+  for (const SignalGroup& g : groups) out.push_back(g.id);
+  return out;
+}
+
+// "name:role" per trace, e.g. "y/load/angle:measured".
+std::vector<std::string> Traces(const Recording& rec, const SignalGroup& g) {
+  std::vector<std::string> out;
+  for (const GroupTrace& t : g.traces) {
+    const char* role = t.role == TraceRole::kReference  ? "reference"
+                       : t.role == TraceRole::kMeasured ? "measured"
+                       : t.role == TraceRole::kTrue     ? "true"
+                       : t.role == TraceRole::kCommand  ? "command"
+                       : t.role == TraceRole::kError    ? "error"
+                                                        : "other";
+    out.push_back(rec.channels[t.column].name + ":" + role);
+  }
+  return out;
+}
+
+std::vector<std::string> Labels(const SignalGroup& g) {
+  std::vector<std::string> out;
+  for (const GroupTrace& t : g.traces) out.push_back(t.label);
+  return out;
+}
+
+using Strings = std::vector<std::string>;
+
+TEST_CASE("Signal groups of the closed-loop SCARA: tracked angles, rates, torques",
+          "[renders][signals]") {
+  const Recording rec = ChannelsOf(ShippedScenario("scara_tdc_step"));
+  const std::vector<SignalGroup> plots = PlotGroups(rec);
+  CHECK(Ids(plots) == Strings{"joint1_angle", "joint2_angle", "joint1_rate", "joint2_rate",
+                              "commands", "errors", "joint1_effort", "joint2_effort", "tool"});
+  REQUIRE(plots.size() == 9);
+  CHECK(Traces(rec, plots[0]) == Strings{"r/joint1/angle:reference", "y/joint1/angle:measured",
+                                         "x/joint1/angle:true"});
+  CHECK(plots[0].AxisLabel() == "joint1 angle (rad)");
+  CHECK(Traces(rec, plots[2]) == Strings{"y/joint1/rate:measured", "x/joint1/rate:true"});
+  CHECK(plots[2].AxisLabel() == "joint1 rate (rad/s)");
+  CHECK(Traces(rec, plots[4]) == Strings{"u/joint1/torque:command", "u/joint2/torque:command"});
+  CHECK(plots[4].AxisLabel() == "commands (N*m)");
+  CHECK(Traces(rec, plots[8]) == Strings{"x/tool/x:true", "x/tool/y:true", "x/tool/z:true"});
+
+  const std::vector<SignalGroup> overlay = OverlayGroups(rec, {}, {});
+  CHECK(Ids(overlay) == Strings{"joint1_angle", "joint2_angle", "joint1_rate", "commands"});
+  REQUIRE(overlay.size() == 4);
+  CHECK(Labels(overlay[0]) == Strings{"reference", "measured", "true"});
+  CHECK(overlay[3].title == "torque commands");
+  CHECK(Labels(overlay[3]) == Strings{"joint1", "joint2"});
+}
+
+TEST_CASE("Signal groups of the open-loop two-mass experiment: the load, then the voltage",
+          "[renders][signals]") {
+  // The stepwise-input experiment records the load angle and velocity; its reference is the
+  // voltage profile the open-loop controller passes through, drawn with that command.
+  const Recording rec = ChannelsOf(ShippedScenario("two_mass_step_input"));
+  const std::vector<SignalGroup> plots = PlotGroups(rec);
+  CHECK(Ids(plots) == Strings{"load_angle", "load_rate", "commands", "motor_angle", "motor_rate",
+                              "motor_effort", "motor_current"});
+  REQUIRE(plots.size() == 7);
+  CHECK(Traces(rec, plots[0]) == Strings{"y/load/angle:measured", "x/load/angle:true"});
+  CHECK(Traces(rec, plots[1]) == Strings{"y/load/rate:measured", "x/load/rate:true"});
+  CHECK(Traces(rec, plots[2]) == Strings{"u/motor/voltage:command", "r/motor/voltage:reference"});
+  CHECK(plots[2].AxisLabel() == "commands (V)");
+  CHECK(Traces(rec, plots[6]) == Strings{"x/motor/current:true"});
+  CHECK(plots[6].AxisLabel() == "x/motor/current (A)");
+
+  const std::vector<SignalGroup> overlay = OverlayGroups(rec, {}, {});
+  CHECK(Ids(overlay) == Strings{"load_angle", "load_rate", "commands"});
+  REQUIRE(overlay.size() == 3);
+  CHECK(Labels(overlay[0]) == Strings{"measured", "true"});
+  CHECK(overlay[2].title == "voltage commands");
+  CHECK(Labels(overlay[2]) == Strings{"motor", "reference"});
+  CHECK(overlay[2].traces[1].role == TraceRole::kReference);
+}
+
+TEST_CASE("Signal groups of the open-loop cart: position and velocity, then the force",
+          "[renders][signals]") {
+  const Recording rec = ChannelsOf(ShippedScenario("mass_spring_open_loop"));
+  const std::vector<SignalGroup> overlay = OverlayGroups(rec, {}, {});
+  CHECK(Ids(overlay) == Strings{"cart_position", "cart_velocity", "commands"});
+  REQUIRE(overlay.size() == 3);
+  CHECK(Traces(rec, overlay[0]) ==
+        Strings{"y/cart/position:measured", "x/cart/position:true"});
+  CHECK(Traces(rec, overlay[2]) == Strings{"u/cart/force:command", "r/cart/force:reference"});
+  CHECK(Ids(PlotGroups(rec)) ==
+        Strings{"cart_position", "cart_velocity", "commands", "cart_effort"});
+}
+
+TEST_CASE("Signal groups of the open-loop SCARA: the joints, then torques with their profiles",
+          "[renders][signals]") {
+  const Recording rec = ChannelsOf(ShippedScenario("scara_open_loop"));
+  const std::vector<SignalGroup> plots = PlotGroups(rec);
+  CHECK(Ids(plots) == Strings{"joint1_angle", "joint2_angle", "joint1_rate", "joint2_rate",
+                              "commands", "joint1_effort", "joint2_effort", "tool"});
+  REQUIRE(plots.size() == 8);
+  // Commands first (they keep the first colours), then the torque profiles they pass on.
+  CHECK(Traces(rec, plots[4]) == Strings{"u/joint1/torque:command", "u/joint2/torque:command",
+                                         "r/joint1/torque:reference",
+                                         "r/joint2/torque:reference"});
+  const std::vector<SignalGroup> overlay = OverlayGroups(rec, {}, {});
+  CHECK(Ids(overlay) == Strings{"joint1_angle", "joint2_angle", "joint1_rate", "commands"});
+  REQUIRE(overlay.size() == 4);
+  CHECK(Labels(overlay[3]) ==
+        Strings{"joint1", "joint2", "joint1 reference", "joint2 reference"});
+}
+
+TEST_CASE("Signal groups of the LTI plant: the tracked output, the input, the states",
+          "[renders][signals]") {
+  const Recording rec = ChannelsOf(ShippedScenario("lti_tdc_bhat_sweep"));
+  const std::vector<SignalGroup> plots = PlotGroups(rec);
+  REQUIRE(plots.size() >= 4);
+  CHECK(Traces(rec, plots[0]) == Strings{"r/plant/output:reference", "y/plant/output:measured",
+                                         "x/plant/output:true"});
+  CHECK(plots[1].id == "commands");
+  CHECK(Traces(rec, plots[1]) == Strings{"u/plant/input:command"});
+  CHECK(plots[2].id == "errors");
+  CHECK(Traces(rec, plots[2]) == Strings{"r/plant/output:error"});
+  CHECK(rec.channels[plots[2].traces[0].minus].name == "x/plant/output");
+  // The states x/plant/state1..4, then the disturbances.
+  std::set<std::string> states;
+  for (size_t i = 3; i < plots.size(); ++i) {
+    for (const std::string& t : Traces(rec, plots[i])) {
+      if (t.starts_with("x/plant/state")) states.insert(t);
+    }
+  }
+  CHECK(states.size() == 4);
+  CHECK(plots.back().id.starts_with("disturbances"));
+
+  const std::vector<SignalGroup> overlay = OverlayGroups(rec, {}, {});
+  CHECK(Ids(overlay) == Strings{"plant_output", "commands"});
+  REQUIRE(overlay.size() == 2);
+  CHECK(overlay[1].title == "input commands");
+  CHECK(Labels(overlay[1]) == Strings{"plant"});
+}
+
+TEST_CASE("Signal groups of every shipped scenario: outputs first, then commands",
+          "[renders][signals]") {
+  int scenarios = 0;
+  const std::string dir = std::string(LB_SOURCE_DIR) + "/bench/scenarios";
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (entry.path().extension() != ".toml") continue;
+    ++scenarios;
+    INFO(entry.path().filename().string());
+    const Recording rec = ChannelsOf(entry.path().string());
+    const std::vector<SignalGroup> plots = PlotGroups(rec);
+    // File names are unique.
+    const std::vector<std::string> ids = Ids(plots);
+    CHECK(std::set<std::string>(ids.begin(), ids.end()).size() == ids.size());
+    const auto commands = std::find(ids.begin(), ids.end(), "commands") - ids.begin();
+    std::map<std::string, int> drawn;  // channel -> groups drawing it (errors aside)
+    for (size_t g = 0; g < plots.size(); ++g) {
+      for (const GroupTrace& t : plots[g].traces) {
+        if (t.role == TraceRole::kError) continue;
+        const std::string& name = rec.channels[t.column].name;
+        ++drawn[name];
+        const ChannelName n = SplitChannelName(name);
+        INFO(name << " in " << plots[g].id);
+        // Every measured quantity comes before the commands.
+        if (n.role == "y") CHECK(static_cast<long>(g) < commands);
+        // A reference is with its output, or (an open-loop command source) with its command.
+        if (n.role == "r") {
+          const bool with_output =
+              FindChannel(rec, "y/" + n.element + "/" + n.quantity) >= 0 ||
+              FindChannel(rec, "x/" + n.element + "/" + n.quantity) >= 0;
+          CHECK(plots[g].traces.size() >= 2);
+          CHECK((with_output ? static_cast<long>(g) < commands
+                             : plots[g].id.starts_with("commands")));
+        }
+      }
+    }
+    // Every recorded channel is drawn exactly once.
+    for (const Channel& c : rec.channels) {
+      INFO(c.name);
+      CHECK(drawn[c.name] == 1);
+    }
+    // The panel: outputs (each holding a measured or true trace), then one commands group;
+    // no channel twice.
+    const std::vector<SignalGroup> overlay = OverlayGroups(rec, {}, {});
+    REQUIRE(!overlay.empty());
+    std::set<int> columns;
+    size_t traces = 0;
+    for (size_t g = 0; g < overlay.size(); ++g) {
+      const bool command = overlay[g].traces[0].role == TraceRole::kCommand;
+      CHECK(command == (g + 1 == overlay.size()));
+      if (!command) {
+        CHECK(std::any_of(overlay[g].traces.begin(), overlay[g].traces.end(),
+                          [](const GroupTrace& t) {
+                            return t.role == TraceRole::kMeasured || t.role == TraceRole::kTrue;
+                          }));
+      }
+      for (const GroupTrace& t : overlay[g].traces) {
+        columns.insert(t.column);
+        ++traces;
+      }
+    }
+    CHECK(columns.size() == traces);
+  }
+  CHECK(scenarios >= 10);
+}
+
+}  // namespace
+}  // namespace lb
