@@ -54,9 +54,8 @@ std::vector<Parsed> Parse(const Recording& rec) {
 
 // The channels of one element and quantity E/Q, by role (-1 where not recorded).
 struct Quantity {
-  ChannelName name;  ///< element and quantity (role: of the first channel of E/Q)
+  ChannelName name;  ///< Element and quantity (the role is that of the first channel seen).
   int r = -1, y = -1, x = -1, u = -1;
-  int first = -1;  ///< First column of E/Q in the recording (order of appearance).
 };
 
 // What the recording holds per E/Q, in the order each E/Q first appears.
@@ -70,7 +69,7 @@ std::vector<Quantity> Quantities(const std::vector<Parsed>& parsed) {
     auto it = index.find(key);
     if (it == index.end()) {
       it = index.emplace(key, out.size()).first;
-      out.push_back(Quantity{p.name, -1, -1, -1, -1, p.column});
+      out.push_back(Quantity{p.name});
     }
     Quantity& q = out[it->second];
     int* slot = role == "r" ? &q.r : role == "y" ? &q.y : role == "x" ? &q.x : &q.u;
