@@ -10,6 +10,15 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# LB_SANITIZE=ON: AddressSanitizer + UndefinedBehaviorSanitizer on every target (compile and
+# link), for `bench/quickstart sanitize` in its own build folder. Any UB report aborts the test.
+option(LB_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(LB_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
