@@ -35,6 +35,8 @@ class OsMesaContext : public GlContext {
       throw GlUnavailableError(
           fmt::format("OSMesa: default buffer size {}x{} must be at least 1x1", width, height));
     }
+    // Allocated before the context: a failed allocation then leaves no context behind.
+    buffer_.resize(static_cast<size_t>(width) * height * 4);
     const int attribs[] = {OSMESA_FORMAT,
                            OSMESA_RGBA,
                            OSMESA_DEPTH_BITS,
@@ -46,7 +48,7 @@ class OsMesaContext : public GlContext {
                            0};
     context_ = OSMesaCreateContextAttribs(attribs, nullptr);
     if (!context_) {
-      // Older Mesa without the attribute entry point: the plain call of engines.md.
+      // Older Mesa without the attribute entry point: the plain RGBA/depth/stencil call.
       context_ = OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr);
     }
     if (!context_) {
@@ -54,7 +56,6 @@ class OsMesaContext : public GlContext {
           "OSMesa: OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0) failed (is libOSMesa built "
           "with llvmpipe or softpipe? Mesa >= 25.1 has no OSMesa: use an EGL context)");
     }
-    buffer_.resize(static_cast<size_t>(width) * height * 4);
     if (!MakeCurrent()) {
       OSMesaDestroyContext(context_);
       throw GlUnavailableError(

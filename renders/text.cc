@@ -20,28 +20,37 @@ uint64_t Key(FontFace face, int size, char32_t c) {
   return (static_cast<uint64_t>(face) << 40) | (static_cast<uint64_t>(size) << 24) | c;
 }
 
-// fontconfig's global configuration is initialised once per process; FcInit is not
-// documented as thread-safe, so guard it.
-std::string FindFontFile(const char* pattern_text) {
+// The font files of `patterns`, each "" when nothing matches (all "" when fontconfig cannot
+// load its configuration). The lookup uses a configuration of its own, destroyed before
+// returning, instead of fontconfig's process-wide default (FcInit): the bench then holds no
+// fontconfig memory after Build, and never has to call FcFini, which would pull the default
+// configuration from under the other fontconfig users of the process (cairo and pango in the
+// PLplot driver). Loading reads fontconfig's caches, a few milliseconds once per atlas.
+// Serialised: fontconfig's configuration loading is not documented as thread-safe.
+std::vector<std::string> FindFontFiles(const std::vector<const char*>& patterns) {
   static std::mutex mutex;
   std::lock_guard<std::mutex> lock(mutex);
-  if (!FcInit()) return "";
-  FcPattern* pattern = FcNameParse(reinterpret_cast<const FcChar8*>(pattern_text));
-  if (!pattern) return "";
-  FcConfigSubstitute(nullptr, pattern, FcMatchPattern);
-  FcDefaultSubstitute(pattern);
-  FcResult result = FcResultNoMatch;
-  FcPattern* match = FcFontMatch(nullptr, pattern, &result);
-  std::string file;
-  if (match) {
-    FcChar8* path = nullptr;
-    if (FcPatternGetString(match, FC_FILE, 0, &path) == FcResultMatch && path) {
-      file = reinterpret_cast<const char*>(path);
+  std::vector<std::string> files(patterns.size());
+  FcConfig* config = FcInitLoadConfigAndFonts();
+  if (!config) return files;
+  for (size_t i = 0; i < patterns.size(); ++i) {
+    FcPattern* pattern = FcNameParse(reinterpret_cast<const FcChar8*>(patterns[i]));
+    if (!pattern) continue;
+    FcConfigSubstitute(config, pattern, FcMatchPattern);
+    FcDefaultSubstitute(pattern);
+    FcResult result = FcResultNoMatch;
+    FcPattern* match = FcFontMatch(config, pattern, &result);
+    if (match) {
+      FcChar8* path = nullptr;
+      if (FcPatternGetString(match, FC_FILE, 0, &path) == FcResultMatch && path) {
+        files[i] = reinterpret_cast<const char*>(path);
+      }
+      FcPatternDestroy(match);
     }
-    FcPatternDestroy(match);
+    FcPatternDestroy(pattern);
   }
-  FcPatternDestroy(pattern);
-  return file;
+  FcConfigDestroy(config);
+  return files;
 }
 
 struct Bitmap {
@@ -89,8 +98,8 @@ char32_t NextCodepoint(const std::string& s, size_t* i) {
 }
 
 std::unique_ptr<FontAtlas> FontAtlas::Build(const std::vector<int>& sizes, std::string* why) {
-  const std::string files[2] = {FindFontFile("DejaVu Sans:style=Book"),
-                                FindFontFile("DejaVu Sans:style=Bold")};
+  const std::vector<std::string> files =
+      FindFontFiles({"DejaVu Sans:style=Book", "DejaVu Sans:style=Bold"});
   if (files[0].empty()) {
     if (why) *why = "fontconfig found no sans-serif font (install fonts-dejavu-core)";
     return nullptr;
