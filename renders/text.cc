@@ -25,7 +25,7 @@ uint64_t Key(FontFace face, int size, char32_t c) {
 // returning, instead of fontconfig's process-wide default (FcInit): the bench then holds no
 // fontconfig memory after Build, and never has to call FcFini, which would pull the default
 // configuration from under the other fontconfig users of the process (cairo and pango in the
-// PLplot driver). Loading reads fontconfig's caches, a few milliseconds once per atlas.
+// PLplot driver). Loading reads fontconfig's caches: about 10 ms of CPU, once per atlas.
 // Serialised: fontconfig's configuration loading is not documented as thread-safe.
 std::vector<std::string> FindFontFiles(const std::vector<const char*>& patterns) {
   static std::mutex mutex;
