@@ -1,15 +1,19 @@
 #pragma once
 /// The commands of `loopbench`, one function per subcommand: main.cc parses the arguments
-/// (CLI11) into the structs below and calls one of these. Each returns the exit code: 0 ok,
-/// 1 as said below (run, demo, sweep: a check declared in the scenario failed, as every check
-/// of a diverged run does). Usage and configuration errors are thrown as ConfigError; main()
-/// prints them and exits 2.
+/// (CLI11) into the structs below and calls one of these. Each returns the exit code of the
+/// one rule (bench/run/exit_codes.h): 0 every verdict passed, 1 a verdict failed (said below
+/// per command; the command's last line on stdout, "verdicts: ...", says which and where).
+/// Usage and configuration errors are thrown as ConfigError; main() prints them and exits 2;
+/// any other exception is an internal error (3). Every command writes its output folder
+/// beside the target and swaps it in when complete (bench/run/staged_output.h).
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "bench/scenario/scenario.h"
+#include "renders/render_run.h"
 
 namespace lb {
 
@@ -29,15 +33,19 @@ struct RunArgs {
   bool no_render = false;              ///< --no-render: render.enabled = false.
 };
 
-/// `loopbench run`: OUT/<scenario>/<engine>/ per engine, parity for several engines.
+/// `loopbench run`: OUT/<scenario>/<engine>/ per engine, parity for several engines. 1 if a
+/// run diverged (whether the scenario declares checks or not) or failed a check, an engine
+/// failed parity, or a video failed.
 int RunCommand(const RunArgs& args);
 
 /// `loopbench demo`: the shipped scenarios tagged `demo` on every engine, rendered unless
-/// `no_render`.
+/// `no_render`; 1 as `run` for any of them.
 int DemoCommand(const std::string& out_dir, bool no_render);
 
 /// `loopbench render <folder>`: video, poster and plots of a finished run folder, from its
-/// signals.csv and scenario.toml (with `overrides`); nothing is simulated. 1 if the video
+/// signals.csv and scenario.toml (with `overrides`); nothing is simulated. The folder is
+/// rebuilt beside itself (its files linked, the old video, poster, frames and plots left out)
+/// and swapped in; summary.json's "render" entry describes the new rendering. 1 if the video
 /// failed.
 int RenderCommand(const std::string& folder, const std::vector<std::string>& overrides);
 
@@ -51,7 +59,8 @@ struct SweepArgs {
   std::vector<std::string> overrides;  ///< --set, applied before the varied keys.
 };
 
-/// `loopbench sweep`: the grid of scenario variants (bench/run/sweep.h).
+/// `loopbench sweep`: the grid of scenario variants (bench/run/sweep.h); 1 if a point diverged,
+/// failed a check or could not run.
 int SweepCommand(const SweepArgs& args);
 
 /// `loopbench tune pid|nctf` arguments.
@@ -62,12 +71,12 @@ struct TuneArgs {
   std::string out_dir = "out";
 };
 
-/// `loopbench tune pid`: K_u, T_u on the simulated plant and `rule`; 1 if the verification
-/// run diverges or fails a check (bench/tune/tune_pid.h).
+/// `loopbench tune pid`: K_u, T_u on the simulated plant and `rule`; 1 if the experiments find
+/// no ultimate gain, or the verification run diverges or fails a check (bench/tune/tune_pid.h).
 int TunePidCommand(const TuneArgs& args, const std::string& rule);
 
-/// `loopbench tune nctf`: the NCTF design from the open-loop experiment; 1 if a verification
-/// run diverges or is not stable (bench/tune/tune_nctf.h).
+/// `loopbench tune nctf`: the NCTF design from the open-loop experiment; 1 if no ω_n gives a
+/// stable design, or a verification run diverges or is not stable (bench/tune/tune_nctf.h).
 int TuneNctfCommand(const TuneArgs& args);
 
 // Shared by the commands.
@@ -78,6 +87,12 @@ std::string ScenarioDir();
 
 /// The *.toml files of ScenarioDir(), sorted; none if the folder does not exist.
 std::vector<std::filesystem::path> ShippedScenarios();
+
+/// summary.json's "render" entry of a rendering into `run_dir`: video (ok | skipped |
+/// failed), video_message, poster and frames (relative to the run folder), frame_count, plots.
+nlohmann::ordered_json RenderSummaryJson(const RenderResult& result, const std::string& run_dir);
+/// The "render" entry of a rendering that failed with `what` (a RenderError): a failed video.
+nlohmann::ordered_json FailedRenderJson(const std::string& what);
 
 /// The engines `--engine <engine>` selects for `scenario`: "" = the scenario's, "all" = every
 /// engine of its model. Throws ConfigError for an engine the model does not have.

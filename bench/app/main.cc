@@ -1,9 +1,8 @@
 // The loopbench command line: list, describe, run, render, sweep, demo, study, tune pid|nctf.
 // This file parses the arguments and dispatches to the commands of bench/app/commands.h (study
 // straight to bench/study's RunStudy).
-// Exit codes: 0 ok; 1 a check declared in the scenario failed (incl. a diverged run), or the
-// failure commands.h names for render, tune and study; 2 usage or configuration error; 3 an
-// internal error.
+// Exit codes: the one rule of bench/run/exit_codes.h (0 every verdict passed, 1 a verdict
+// failed, 2 usage or configuration error, 3 internal error), printed as --help's footer.
 
 #include <fmt/format.h>
 
@@ -14,10 +13,9 @@
 #include <string>
 
 #include "bench/app/commands.h"
-#include "bench/core/error.h"
 #include "bench/core/version.h"
+#include "bench/run/exit_codes.h"
 #include "bench/study/study.h"
-#include "renders/render_error.h"
 
 namespace lb {
 namespace {
@@ -25,6 +23,7 @@ namespace {
 int Main(int argc, char** argv) {
   CLI::App app{"loopbench: closed-loop physics test bench for control engineers"};
   app.require_subcommand(1);
+  app.footer(kExitCodeHelp);
   app.set_version_flag("--version", "loopbench " + LoopbenchVersion());
 
   auto* list = app.add_subcommand("list", "models, engines, controllers and shipped scenarios");
@@ -119,7 +118,7 @@ int Main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    return code == 0 ? kExitOk : kExitUsage;
   }
 
   if (list->parsed()) return ListCommand();
@@ -131,7 +130,7 @@ int Main(int argc, char** argv) {
   if (study->parsed()) return RunStudy(study_options).exit_code;
   if (tune_pid->parsed()) return TunePidCommand(tune_pid_args, tune_rule);
   if (tune_nctf->parsed()) return TuneNctfCommand(tune_nctf_args);
-  return 2;  // unreachable: CLI11 requires one subcommand (and one of tune's)
+  return kExitUsage;  // unreachable: CLI11 requires one subcommand (and one of tune's)
 }
 
 }  // namespace
@@ -140,19 +139,10 @@ int Main(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return lb::Main(argc, argv);
-  } catch (const lb::ConfigError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 2;
-  } catch (const lb::GlUnavailableError& e) {
-    fmt::print(stderr, "error: rendering was asked for but no GL context is available: {}\n",
-               e.what());
-    return 2;
-  } catch (const std::filesystem::filesystem_error& e) {
-    // An output path that cannot be created or written (e.g. --out names a file).
-    fmt::print(stderr, "error: cannot write the output: {}\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "internal error: {}\n", e.what());
-    return 3;
+  } catch (...) {
+    const lb::ErrorExit exit = lb::ErrorExitOf(std::current_exception());
+    std::fflush(stdout);
+    fmt::print(stderr, "{}\n", exit.message);
+    return exit.code;
   }
 }

@@ -1,12 +1,12 @@
-// `loopbench run` and `loopbench demo`: a scenario on one or more engines, its run folders,
-// the rendering of each run, and parity against the reference.
+// `loopbench run` and `loopbench demo`: a scenario on one or more engines, its run folders
+// (built beside OUT/<scenario>/ and swapped in when complete), the rendering of each run, parity
+// against the reference, and the verdicts.
 
 #include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
-#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -15,10 +15,13 @@
 #include "bench/app/commands.h"
 #include "bench/core/error.h"
 #include "bench/run/evaluate.h"
+#include "bench/run/exit_codes.h"
 #include "bench/run/parity.h"
 #include "bench/run/runner.h"
+#include "bench/run/staged_output.h"
 #include "models/registry.h"
 #include "renders/plots.h"
+#include "renders/render_error.h"
 #include "renders/render_run.h"
 
 namespace lb {
@@ -32,6 +35,25 @@ std::vector<std::string> EnginesFor(const Scenario& s, const std::string& engine
   }
   throw ConfigError(fmt::format("--engine {}: model '{}' has engines {} (or all)", engine,
                                 s.model.type, fmt::join(engines, ", ")));
+}
+
+nlohmann::ordered_json RenderSummaryJson(const RenderResult& r, const std::string& run_dir) {
+  const auto in_run_folder = [&](const std::string& path) {
+    return std::filesystem::path(path).lexically_relative(run_dir).generic_string();
+  };
+  static const char* kStates[] = {"ok", "skipped", "failed"};
+  nlohmann::ordered_json j;
+  j["video"] = kStates[static_cast<int>(r.video.state)];
+  j["video_message"] = r.video.message;
+  if (!r.poster.empty()) j["poster"] = in_run_folder(r.poster);
+  if (!r.frames_dir.empty()) j["frames"] = in_run_folder(r.frames_dir);
+  j["frame_count"] = r.frames;
+  j["plots"] = r.plots.size();
+  return j;
+}
+
+nlohmann::ordered_json FailedRenderJson(const std::string& what) {
+  return {{"video", "failed"}, {"video_message", "rendering failed: " + what}};
 }
 
 namespace {
@@ -92,37 +114,45 @@ std::unique_ptr<EngineRun> SimulateEngine(const Scenario& s, const std::string& 
 
 /// What rendering one run produced: summary.json's "render" entries and the console line.
 struct RenderNote {
-  std::map<std::string, std::string> summary;  ///< Summary::render.
-  std::string line;                            ///< Printed after "    render: ".
+  nlohmann::ordered_json summary;  ///< Summary::render.
+  std::string line;                ///< Printed after "    render: ".
 };
 
 /// Renders `run` into `run_dir`: video, poster and plots from its capture, or the plots
-/// alone for a model without bodies (an LTI plant). Nothing when rendering is off.
+/// alone for a model without bodies (an LTI plant). Nothing when rendering is off. A
+/// rendering resource that fails (RenderError) is a failed video, not an error of the run.
 std::optional<RenderNote> RenderEngineRun(const Scenario& s, const EngineRun& run,
                                           const std::string& run_dir) {
   RenderNote note;
   if (run.capture) {
-    const RenderResult r = run.capture->renderer->Finish(run.result.recording, run.summary.units);
-    static const char* kStates[] = {"ok", "skipped", "failed"};
-    note.summary["video"] = kStates[static_cast<int>(r.video.state)];
-    note.summary["video_message"] = r.video.message;
-    if (!r.poster.empty()) note.summary["poster"] = r.poster;
-    if (!r.frames_dir.empty()) note.summary["frames"] = r.frames_dir;
-    note.summary["frame_count"] = std::to_string(r.frames);
-    note.summary["plots"] = std::to_string(r.plots.size());
-    note.line = r.Summary();
+    try {
+      const RenderResult r =
+          run.capture->renderer->Finish(run.result.recording, run.summary.units);
+      note.summary = RenderSummaryJson(r, run_dir);
+      note.line = r.Summary();
+    } catch (const RenderError& e) {
+      note.summary = FailedRenderJson(e.what());
+      note.line = note.summary["video_message"].get<std::string>();
+    }
     return note;
   }
   if (!s.render.enabled) return std::nullopt;
-  const std::vector<std::string> plots =
-      s.render.plots
-          ? WritePlots(run.result.recording, run.summary.units, run_dir + "/plots", s.name)
-          : std::vector<std::string>{};
   note.summary["video"] = "skipped";
   note.summary["video_message"] = "model '" + s.model.type + "' has no bodies to render";
-  note.summary["plots"] = std::to_string(plots.size());
-  note.line =
-      fmt::format("model '{}' has no bodies: no video; {} plot files", s.model.type, plots.size());
+  try {
+    const std::vector<std::string> plots =
+        s.render.plots
+            ? WritePlots(run.result.recording, run.summary.units, run_dir + "/plots", s.name)
+            : std::vector<std::string>{};
+    note.summary["plots"] = plots.size();
+    note.line = fmt::format("model '{}' has no bodies: no video; {} plot files", s.model.type,
+                            plots.size());
+  } catch (const RenderError& e) {
+    note.summary["plots"] = 0;
+    note.summary["plots_error"] = e.what();
+    note.line = fmt::format("model '{}' has no bodies: no video; plots failed: {}", s.model.type,
+                            e.what());
+  }
   return note;
 }
 
@@ -183,12 +213,21 @@ void ClearTerminalProgress() {
   if (isatty(STDERR_FILENO)) fmt::print(stderr, "\r{:30}\r", "");
 }
 
-/// Runs `s` on the engines `engine` selects: per engine the run folder OUT/<scenario>/<engine>
-/// (rendered when [render] is enabled) and its line; with several engines parity.mp4 (when
-/// rendered), parity.md and parity.json. Returns the exit code.
-int RunOnEngines(const Scenario& s, const std::string& engine, const std::string& out) {
+/// The entries of OUT/<scenario>/ that describe the engine folders beside them: replaced by
+/// a run of several engines, removed by a run of one (README "Output folders").
+const std::vector<std::string> kParityFiles = {"parity.md", "parity.json", "parity.mp4"};
+
+/// Runs `s` on the engines `engine` selects into OUT/<scenario>/: per engine the run folder
+/// <engine>/ (rendered when [render] is enabled) and its line; with several engines parity.mp4
+/// (when rendered), parity.md and parity.json. Everything is built beside OUT/<scenario>/ and
+/// committed when complete: each engine folder replaces its namesake as a whole, and parity.*
+/// is replaced, or removed when this run has none. Returns the verdicts: every run, every
+/// parity comparison, every video.
+Verdicts RunOnEngines(const Scenario& s, const std::string& engine, const std::string& out) {
   const std::vector<std::string> engines = EnginesFor(s, engine);
-  const std::string dir = out + "/" + s.name;
+  StagedOutput stage(out + "/" + s.name);
+  const std::string dir = stage.dir().string();
+  Verdicts verdicts;
   std::vector<std::unique_ptr<EngineRun>> runs;
   fmt::print("{}: {}\n", s.name, s.source_file);
   for (const std::string& e : engines) {
@@ -198,23 +237,37 @@ int RunOnEngines(const Scenario& s, const std::string& engine, const std::string
     WriteRunFolder(s, run->summary, run_dir);
     fmt::print("  {}\n", OneLineResult(run->summary));
     if (std::optional<RenderNote> note = RenderEngineRun(s, *run, run_dir)) {
+      for (const char* k : {"video_message", "plots_error"}) {  // where the files will be
+        if (note->summary.contains(k)) {
+          note->summary[k] = stage.Final(note->summary[k].get<std::string>());
+        }
+      }
       run->summary.render = note->summary;
       WriteRunFolder(s, run->summary, run_dir);
-      fmt::print("    render: {}\n", note->line);
+      fmt::print("    render: {}\n", stage.Final(note->line));
     }
+    JudgeRun(run->summary, s.name + "/" + e, &verdicts);
     runs.push_back(std::move(run));
   }
-  if (const std::optional<RenderResult> video = RenderParityVideo(s, runs, dir)) {
-    fmt::print("  parity video: {}\n", video->Summary());
+  try {
+    if (const std::optional<RenderResult> video = RenderParityVideo(s, runs, dir)) {
+      fmt::print("  parity video: {}\n", stage.Final(video->Summary()));
+      if (video->video.state != VideoState::kSkipped) {
+        verdicts.Judge(video->video.state == VideoState::kOk, s.name + "/parity.mp4",
+                       "video failed: " + stage.Final(video->video.message));
+      }
+    }
+  } catch (const RenderError& e) {
+    verdicts.Fail(s.name + "/parity.mp4", std::string("rendering failed: ") + e.what());
   }
   if (const auto parity = ParityOf(s, runs)) {
     WriteParity(*parity, s.name, s.report.parity_tolerance, dir);
     PrintParity(*parity, s.report.parity_tolerance);
+    JudgeParity(*parity, s.name, s.report.parity_tolerance, &verdicts);
   }
-  fmt::print("  -> {}/\n", dir);
-  std::vector<Summary> summaries;
-  for (const auto& run : runs) summaries.push_back(run->summary);
-  return ExitCodeOf(summaries);
+  stage.CommitEntries(kParityFiles);
+  fmt::print("  -> {}/\n", stage.target().string());
+  return verdicts;
 }
 
 }  // namespace
@@ -226,19 +279,23 @@ int RunCommand(const RunArgs& args) {
   std::vector<std::string> overrides = args.overrides;
   if (args.render) overrides.push_back("render.enabled=true");
   if (args.no_render) overrides.push_back("render.enabled=false");
-  return RunOnEngines(LoadScenario(args.scenario_path, overrides), args.engine, args.out_dir);
+  const Verdicts verdicts =
+      RunOnEngines(LoadScenario(args.scenario_path, overrides), args.engine, args.out_dir);
+  fmt::print("{}\n", verdicts.SummaryLine());
+  return verdicts.exit_code();
 }
 
 int DemoCommand(const std::string& out_dir, bool no_render) {
-  int code = 0;
+  Verdicts verdicts;
   for (const std::filesystem::path& p : ShippedScenarios()) {
     // The demo renders (video, poster, plots) unless --no-render is given.
     const Scenario s =
         LoadScenario(p.string(), {no_render ? "render.enabled=false" : "render.enabled=true"});
     if (std::find(s.tags.begin(), s.tags.end(), "demo") == s.tags.end()) continue;
-    code = std::max(code, RunOnEngines(s, "all", out_dir));
+    verdicts.Add(RunOnEngines(s, "all", out_dir));
   }
-  return code;
+  fmt::print("{}\n", verdicts.SummaryLine());
+  return verdicts.exit_code();
 }
 
 }  // namespace lb

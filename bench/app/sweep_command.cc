@@ -1,5 +1,7 @@
 // `loopbench sweep`: a grid of scenario variants, run in parallel (bench/run/sweep.h).
 
+#include <fmt/format.h>
+
 #include <string>
 #include <vector>
 
@@ -32,6 +34,10 @@ SweepOptions SweepOptionsOf(const SweepArgs& args) {
 
 }  // namespace
 
-int SweepCommand(const SweepArgs& args) { return RunSweep(SweepOptionsOf(args)); }
+int SweepCommand(const SweepArgs& args) {
+  const Verdicts verdicts = RunSweep(SweepOptionsOf(args));
+  fmt::print("{}\n", verdicts.SummaryLine());
+  return verdicts.exit_code();
+}
 
 }  // namespace lb

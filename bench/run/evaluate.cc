@@ -1,11 +1,13 @@
 #include "bench/run/evaluate.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "bench/core/version.h"
 #include "bench/record/recorder.h"
 #include "bench/report/metrics.h"
 
@@ -28,8 +30,23 @@ double FirstChange(const Recording& rec, int ri) {
   return rec.time.front();
 }
 
+/// Metric values and units written together: m["iae"] = v sets "<element>.iae" and its unit.
+class MetricMap {
+ public:
+  MetricMap(Summary* out, std::string prefix, std::string unit)
+      : out_(out), prefix_(std::move(prefix)), unit_(std::move(unit)) {}
+  double& operator[](const std::string& metric) {
+    out_->metric_units[prefix_ + metric] = MetricUnit(metric, unit_);
+    return out_->metrics[prefix_ + metric];
+  }
+
+ private:
+  Summary* out_;
+  std::string prefix_, unit_;
+};
+
 void TrackingMetrics(const Scenario& s, const Recording& rec, const TrackingSpec& spec,
-                     std::map<std::string, double>* out) {
+                     Summary* out) {
   const int ri = rec.Find(spec.reference);
   const ChannelName parts = SplitChannelName(spec.reference);
   std::string output = spec.output;
@@ -40,15 +57,15 @@ void TrackingMetrics(const Scenario& s, const Recording& rec, const TrackingSpec
   const int yi = rec.Find(output);
   if (ri < 0 || yi < 0 || rec.rows() < 2) return;
   const std::string e = parts.element + ".";
-  auto& m = *out;
+  MetricMap m(out, e, rec.channels[yi].unit);
   const auto t = std::span<const double>(rec.time);
   std::vector<double> err(rec.rows());
   for (size_t k = 0; k < rec.rows(); ++k) err[k] = rec.columns[ri][k] - rec.columns[yi][k];
-  m[e + "iae"] = Iae(t, err);
-  m[e + "ise"] = Ise(t, err);
-  m[e + "itae"] = Itae(t, err);
-  m[e + "max_abs_error"] = PeakAbs(err);
-  m[e + "steady_state_error"] =
+  m["iae"] = Iae(t, err);
+  m["ise"] = Ise(t, err);
+  m["itae"] = Itae(t, err);
+  m["max_abs_error"] = PeakAbs(err);
+  m["steady_state_error"] =
       SteadyStateError(t, err, std::min(s.report.steady_state_window, rec.time.back()));
 
   const double step_time = s.report.step_time >= 0 ? s.report.step_time : FirstChange(rec, ri);
@@ -60,17 +77,17 @@ void TrackingMetrics(const Scenario& s, const Recording& rec, const TrackingSpec
     if (s.report.final_value == "reference") o.y_final = rec.columns[ri].back();
     try {
       const StepInfo si = ComputeStepInfo(t, Col(rec, yi), o);
-      m[e + "rise_time"] = si.rise_time;
-      m[e + "settling_time"] = si.settling_time;
-      m[e + "overshoot"] = si.overshoot;
-      m[e + "undershoot"] = si.undershoot;
-      m[e + "peak"] = si.peak;
-      m[e + "peak_time"] = si.peak_time;
+      m["rise_time"] = si.rise_time;
+      m["settling_time"] = si.settling_time;
+      m["overshoot"] = si.overshoot;
+      m["undershoot"] = si.undershoot;
+      m["peak"] = si.peak;
+      m["peak_time"] = si.peak_time;
     } catch (const std::invalid_argument&) {
       // A record too short or non-finite (diverged): the step metrics stay undefined.
       for (const char* k : {"rise_time", "settling_time", "overshoot", "undershoot", "peak",
                             "peak_time"}) {
-        m[e + k] = kNaN;
+        m[k] = kNaN;
       }
     }
     if (spec.desired_wn > 0) {
@@ -83,28 +100,27 @@ void TrackingMetrics(const Scenario& s, const Recording& rec, const TrackingSpec
         const double wt = spec.desired_wn * tau;
         ym[k] = y0 + (rf - y0) * (1 - (1 + wt) * std::exp(-wt));
       }
-      m[e + "model_error"] = ModelFollowingError(t, Col(rec, yi), ym);
+      m["model_error"] = ModelFollowingError(t, Col(rec, yi), ym);
       double worst = 0;
       for (size_t k = 0; k < rec.rows(); ++k) {
         worst = std::max(worst, std::abs(rec.columns[yi][k] - ym[k]));
       }
-      m[e + "model_max_error"] = worst;
+      m["model_max_error"] = worst;
     }
   }
 }
 
-void CommandMetrics(const Recording& rec, const Channel& c, std::map<std::string, double>* out) {
+void CommandMetrics(const Recording& rec, const Channel& c, Summary* out) {
   const int ui = rec.Find(c.name);
   if (ui < 0 || rec.rows() < 2) return;
   const ChannelName parts = SplitChannelName(c.name);
-  const std::string e = parts.element + ".";
   const auto t = std::span<const double>(rec.time);
-  auto& m = *out;
-  m[e + "tv"] = TotalVariation(Col(rec, ui));
-  m[e + "u_peak"] = PeakAbs(Col(rec, ui));
-  m[e + "u_rms"] = Rms(t, Col(rec, ui));
+  MetricMap m(out, parts.element + ".", c.unit);
+  m["tv"] = TotalVariation(Col(rec, ui));
+  m["u_peak"] = PeakAbs(Col(rec, ui));
+  m["u_rms"] = Rms(t, Col(rec, ui));
   const double limit = std::min(std::abs(c.min), std::abs(c.max));
-  m[e + "saturation_fraction"] =
+  m["saturation_fraction"] =
       std::isfinite(limit) ? SaturationFraction(t, Col(rec, ui), limit) : 0.0;
 }
 
@@ -118,6 +134,22 @@ bool AllFinite(const Recording& rec) {
 }
 
 }  // namespace
+
+nlohmann::ordered_json JsonVersionFields() {
+  return {{"loopbench_version", LoopbenchVersion()}, {"schema_version", kJsonSchemaVersion}};
+}
+
+std::string MetricUnit(const std::string& metric, const std::string& unit) {
+  const bool none = unit.empty() || unit == "-";
+  const std::string u = unit.find_first_of("*/^") == std::string::npos ? unit : "(" + unit + ")";
+  if (metric == "overshoot" || metric == "undershoot") return "%";
+  if (metric == "rise_time" || metric == "settling_time" || metric == "peak_time") return "s";
+  if (metric == "saturation_fraction") return "-";
+  if (metric == "iae" || metric == "model_error") return none ? "s" : u + "*s";
+  if (metric == "ise") return none ? "s" : u + "^2*s";
+  if (metric == "itae") return none ? "s^2" : u + "*s^2";
+  return unit;  // peak, max_abs_error, steady_state_error, model_max_error, tv, u_peak, u_rms
+}
 
 nlohmann::ordered_json JsonNumber(double v) {
   return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr);
@@ -144,9 +176,9 @@ Summary Evaluate(const Scenario& s, const RunResult& run) {
   if (tracking.empty()) {
     for (const auto& [name, spec] : s.references) tracking.push_back({name, "", 0});
   }
-  for (const TrackingSpec& t : tracking) TrackingMetrics(s, finite, t, &sum.metrics);
+  for (const TrackingSpec& t : tracking) TrackingMetrics(s, finite, t, &sum);
   for (const Channel& c : rec.channels) {
-    if (SplitChannelName(c.name).role == "u") CommandMetrics(finite, c, &sum.metrics);
+    if (SplitChannelName(c.name).role == "u") CommandMetrics(finite, c, &sum);
   }
 
   bool all_passed = true;
@@ -169,7 +201,7 @@ Summary Evaluate(const Scenario& s, const RunResult& run) {
 std::string SummaryJson(const Summary& sum) {
   using nlohmann::ordered_json;
   const auto num = JsonNumber;
-  ordered_json j;
+  ordered_json j = JsonVersionFields();
   const RunResult& run = *sum.run;
   j["status"] = sum.status;
   j["engine"] = run.engine_description;
@@ -185,6 +217,9 @@ std::string SummaryJson(const Summary& sum) {
   ordered_json metrics = ordered_json::object();
   for (const auto& [k, v] : sum.metrics) metrics[k] = num(v);
   j["metrics"] = metrics;
+  ordered_json metric_units = ordered_json::object();
+  for (const auto& [k, v] : sum.metric_units) metric_units[k] = v;
+  j["metric_units"] = metric_units;
   ordered_json checks = ordered_json::array();
   for (const CheckResult& c : sum.checks) {
     checks.push_back({{"name", c.name}, {"metric", c.metric}, {"value", num(c.value)},
@@ -196,11 +231,7 @@ std::string SummaryJson(const Summary& sum) {
   units["time"] = "s";
   for (const Channel& c : run.recording.channels) units[c.name] = c.unit;
   j["units"] = units;
-  if (!sum.render.empty()) {
-    ordered_json render = ordered_json::object();
-    for (const auto& [k, v] : sum.render) render[k] = v;
-    j["render"] = render;
-  }
+  if (!sum.render.is_null()) j["render"] = sum.render;
   return j.dump(2) + "\n";
 }
 
@@ -241,13 +272,27 @@ std::string OneLineResult(const Summary& sum) {
   return line;
 }
 
-int ExitCodeOf(const std::vector<Summary>& summaries) {
-  for (const Summary& s : summaries) {
-    for (const CheckResult& c : s.checks) {
-      if (!c.passed) return 1;
+void JudgeRun(const Summary& sum, const std::string& where, Verdicts* v) {
+  const RunResult& run = *sum.run;
+  if (run.diverged) {
+    v->Fail(where, fmt::format("diverged at t = {:.6g} s on {}", run.diverged_at,
+                               run.diverged_channel));
+  } else {
+    std::vector<std::string> failed;
+    for (const CheckResult& c : sum.checks) {
+      if (!c.passed) failed.push_back(fmt::format("{} (value {:.6g})", c.name, c.value));
     }
+    v->Judge(failed.empty(), where, fmt::format("failed checks: {}", fmt::join(failed, ", ")));
   }
-  return 0;
+  if (!sum.render.is_object()) return;
+  const std::string video = sum.render.value("video", std::string());
+  if (!video.empty() && video != "skipped") {
+    v->Judge(video == "ok", where,
+             "video failed: " + sum.render.value("video_message", std::string()));
+  }
+  if (sum.render.contains("plots_error")) {
+    v->Fail(where, "plots failed: " + sum.render.value("plots_error", std::string()));
+  }
 }
 
 }  // namespace lb

@@ -1,15 +1,26 @@
 #pragma once
-/// Metrics, checks and the run folder (scenario.toml, signals.csv, summary.json).
+/// Metrics, checks, the run folder (scenario.toml, signals.csv, summary.json) and the verdicts
+/// of a run.
 
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "bench/run/exit_codes.h"
 #include "bench/run/runner.h"
 #include "bench/scenario/scenario.h"
 
 namespace lb {
+
+/// The schema of every JSON file loopbench writes (summary.json, parity.json, sweep.json,
+/// study.json, tune.json), recorded in each as "schema_version": raised when a field is removed
+/// or changes its meaning (adding a field keeps it).
+inline constexpr int kJsonSchemaVersion = 1;
+
+/// {"loopbench_version": LoopbenchVersion(), "schema_version": kJsonSchemaVersion}: the first
+/// two fields of every JSON file loopbench writes.
+nlohmann::ordered_json JsonVersionFields();
 
 struct CheckResult {
   std::string name;   ///< "<metric> in [min, max]".
@@ -24,13 +35,22 @@ struct Summary {
   std::string status;  ///< ok | diverged | failed_checks
   RunResult const* run = nullptr;
   std::map<std::string, double> metrics;  ///< NaN = undefined (null in JSON).
+  /// The unit of every metric (MetricUnit of its channel's unit), e.g. "rad*s" for an IAE.
+  std::map<std::string, std::string> metric_units;
   std::vector<CheckResult> checks;
   double real_time_factor = 0;  ///< simulated seconds per wall second.
   std::map<std::string, std::string> units;  ///< channel -> unit, for the CSV columns.
-  /// What rendering produced (video: ok | skipped | failed, message, poster, ...); empty
-  /// when the run was not rendered. Written as "render" in summary.json.
-  std::map<std::string, std::string> render;
+  /// What rendering produced: video (ok | skipped | failed), video_message, poster and frames
+  /// (paths relative to the run folder), frame_count and plots (numbers); null when the run
+  /// was not rendered. Written as "render" in summary.json.
+  nlohmann::ordered_json render;
 };
+
+/// The unit of the metric `metric` (the part after "<element>.", e.g. "iae") of a channel in
+/// `unit`: overshoot and undershoot %, times s, iae unit*s, ise unit^2*s, itae unit*s^2,
+/// saturation_fraction "-", the others the channel's unit. A compound unit is parenthesised
+/// ("(N*m)^2*s"); a dimensionless channel ("-") leaves s alone.
+std::string MetricUnit(const std::string& metric, const std::string& unit);
 
 /// Metrics per tracked pair (step info, IAE/ISE/ITAE, steady-state and model-following
 /// error) and per command (TV, peak, RMS, saturation fraction), named "<element>.<metric>";
@@ -50,8 +70,10 @@ void WriteRunFolder(const Scenario& scenario, const Summary& summary, const std:
 /// One line for the terminal: engine, status, key metrics, wall time, real-time factor.
 std::string OneLineResult(const Summary& summary);
 
-/// Exit code for a set of summaries: 1 if any check failed (a diverged run with checks
-/// declared fails), else 0.
-int ExitCodeOf(const std::vector<Summary>& summaries);
+/// The verdicts of one run, named `where` (e.g. "scara_tdc_step/bullet"): it did not diverge
+/// (whether checks are declared or not) and passed every declared check; and, when it was
+/// rendered, its video and plots did not fail (a video skipped for want of ffmpeg, or of
+/// bodies to show, is not a failure).
+void JudgeRun(const Summary& summary, const std::string& where, Verdicts* verdicts);
 
 }  // namespace lb

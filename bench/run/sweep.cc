@@ -1,6 +1,7 @@
 #include "bench/run/sweep.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <atomic>
@@ -8,13 +9,16 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
+#include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
 
 #include "bench/record/recorder.h"
 #include "bench/run/evaluate.h"
 #include "bench/run/runner.h"
+#include "bench/run/staged_output.h"
 #include "bench/scenario/scenario.h"
 
 namespace lb {
@@ -88,7 +92,24 @@ SweepAxis ParseVary(const std::string& text) {
   return axis;
 }
 
-int RunSweep(const SweepOptions& o) {
+namespace {
+
+/// `s` as one Markdown table cell: '|' escaped, line breaks as spaces.
+std::string MdCell(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '|') {
+      out += "\\|";
+    } else {
+      out += c == '\n' ? ' ' : c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+Verdicts RunSweep(const SweepOptions& o) {
   // The grid, first axis slowest.
   std::vector<std::vector<std::string>> points{{}};
   for (const SweepAxis& a : o.axes) {
@@ -102,6 +123,12 @@ int RunSweep(const SweepOptions& o) {
     }
     points = next;
   }
+  // A point as the keys and values that make it: "controller.params.bhat=10, seed=2".
+  auto point_text = [&](size_t p) {
+    std::vector<std::string> kv;
+    for (size_t a = 0; a < o.axes.size(); ++a) kv.push_back(o.axes[a].key + "=" + points[p][a]);
+    return kv.empty() ? std::string("base") : fmt::format("{}", fmt::join(kv, ", "));
+  };
   // Load every point first so a configuration error stops the sweep before it runs.
   struct Job {
     size_t point;
@@ -113,13 +140,20 @@ int RunSweep(const SweepOptions& o) {
   for (size_t p = 0; p < points.size(); ++p) {
     std::vector<std::string> ov = o.overrides;
     for (size_t a = 0; a < o.axes.size(); ++a) ov.push_back(o.axes[a].key + "=" + points[p][a]);
-    Scenario s = LoadScenario(o.scenario_path, ov);
+    Scenario s;
+    try {
+      s = LoadScenario(o.scenario_path, ov);
+    } catch (const ConfigError& e) {
+      throw ConfigError(fmt::format("sweep point {}: {}", point_text(p), e.what()));
+    }
     const std::vector<std::string> engines =
         o.engines.empty() ? std::vector<std::string>{s.physics.engine} : o.engines;
     for (const std::string& e : engines) jobs.push_back({p, e, s});
     scenarios.push_back(std::move(s));
   }
-  const std::string base = o.out_dir + "/" + scenarios.front().name;
+  const std::string name = scenarios.front().name;
+  StagedOutput stage(o.out_dir + "/" + name + "/sweep");
+  const std::string base = stage.dir().string();
   auto label = [&](size_t p) {
     std::string l;
     for (size_t a = 0; a < o.axes.size(); ++a) {
@@ -128,10 +162,16 @@ int RunSweep(const SweepOptions& o) {
     }
     return PathComponent(l.empty() ? "base" : l);
   };
+  auto where = [&](size_t i) {
+    return fmt::format("{} point {} ({})", name, point_text(jobs[i].point), jobs[i].engine);
+  };
 
+  // Every point runs; one that cannot (an error while building or writing it) is kept as a
+  // row with its error, and the others still run.
   std::vector<Summary> summaries(jobs.size());
   std::vector<RunResult> results(jobs.size());
   std::vector<std::string> errors(jobs.size());
+  std::vector<char> internal(jobs.size(), 0);
   std::atomic<size_t> done{0};
   std::mutex print;
   ParallelFor(jobs.size(), o.jobs, [&](size_t i) {
@@ -141,31 +181,57 @@ int RunSweep(const SweepOptions& o) {
       summaries[i] = Evaluate(job.scenario, results[i]);
       summaries[i].run = &results[i];
       WriteRunFolder(job.scenario, summaries[i], base + "/" + label(job.point) + "/" + job.engine);
-    } catch (const std::exception& e) {
-      errors[i] = e.what();
+    } catch (...) {
+      // As main() would judge it: an input or output error, or a bug (exit 3).
+      const ErrorExit exit = ErrorExitOf(std::current_exception());
+      std::string what = exit.message.substr(0, exit.message.find('\n'));
+      for (const char* prefix : {"error: ", "internal error: "}) {
+        if (what.rfind(prefix, 0) == 0) what = what.substr(std::strlen(prefix));
+      }
+      errors[i] = what.empty() ? "(no message)" : what;
+      internal[i] = exit.code == kExitInternal;
     }
     const size_t d = ++done;
     if (!o.quiet) {
       std::lock_guard<std::mutex> lock(print);
       fmt::print("[{}/{}] {} {}\n", d, jobs.size(), label(job.point),
-                 errors[i].empty() ? OneLineResult(summaries[i]) : "error: " + errors[i]);
+                 errors[i].empty() ? OneLineResult(summaries[i])
+                                   : fmt::format("{:<10} error: {}", job.engine, errors[i]));
     }
   });
-  for (const std::string& e : errors) {
-    if (!e.empty()) throw ConfigError(e);
+  Verdicts verdicts;
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (errors[i].empty()) {
+      JudgeRun(summaries[i], where(i), &verdicts);
+    } else if (internal[i]) {
+      verdicts.Internal(where(i), errors[i]);
+    } else {
+      verdicts.Fail(where(i), "could not run: " + errors[i]);
+    }
   }
+  const auto status = [&](size_t i) {
+    return errors[i].empty() ? summaries[i].status : "error: " + errors[i];
+  };
 
   // sweep.csv: varied keys, status, every metric (union, sorted), then the engine.
   std::set<std::string> metric_names;
+  std::map<std::string, std::string> metric_units;
   for (const Summary& s : summaries) {
     for (const auto& [k, v] : s.metrics) metric_names.insert(k);
+    for (const auto& [k, v] : s.metric_units) metric_units[k] = v;
   }
   std::string csv, md;
   for (const SweepAxis& a : o.axes) csv += CsvCell(a.key) + ",";
   csv += "status";
   for (const std::string& m : metric_names) csv += "," + CsvCell(m);
   csv += ",engine\n";
-  md = fmt::format("# Sweep: {}\n\n", scenarios.front().name);
+  md = fmt::format("# Sweep: {}\n\n", name);
+  size_t not_ok = 0;
+  for (size_t i = 0; i < jobs.size(); ++i) not_ok += status(i) != "ok";
+  md += not_ok == 0 ? fmt::format("Every point ran and passed ({} runs).\n\n", jobs.size())
+                    : fmt::format("**{} of {} runs did not pass** (the status column; `error`: "
+                                  "the point could not run).\n\n",
+                                  not_ok, jobs.size());
   md += "| ";
   for (const SweepAxis& a : o.axes) md += "`" + a.key + "` | ";
   md += "engine | status |";
@@ -182,21 +248,26 @@ int RunSweep(const SweepOptions& o) {
   md += "\n|";
   for (size_t i = 0; i < o.axes.size() + 2 + md_metrics.size(); ++i) md += "---|";
   md += "\n";
+  nlohmann::ordered_json rows = nlohmann::ordered_json::array();
   for (size_t i = 0; i < jobs.size(); ++i) {
     const Summary& s = summaries[i];
     md += "| ";
+    nlohmann::ordered_json values = nlohmann::ordered_json::object();
     for (size_t a = 0; a < o.axes.size(); ++a) {
       csv += CsvCell(points[jobs[i].point][a]) + ",";
-      md += points[jobs[i].point][a] + " | ";
+      md += MdCell(points[jobs[i].point][a]) + " | ";
+      values[o.axes[a].key] = points[jobs[i].point][a];
     }
-    csv += s.status;
-    md += jobs[i].engine + " | " + s.status + " |";
+    csv += CsvCell(status(i));
+    md += jobs[i].engine + " | " + MdCell(status(i)) + " |";
+    nlohmann::ordered_json metrics = nlohmann::ordered_json::object();
     for (const std::string& m : metric_names) {
       const auto it = s.metrics.find(m);
       csv += ",";
       if (it != s.metrics.end() && std::isfinite(it->second)) {
         csv += fmt::format("{:.17g}", it->second);
       }
+      if (it != s.metrics.end()) metrics[m] = JsonNumber(it->second);
     }
     csv += "," + jobs[i].engine;
     for (const std::string& m : md_metrics) {
@@ -207,12 +278,41 @@ int RunSweep(const SweepOptions& o) {
     }
     csv += "\n";
     md += "\n";
+    nlohmann::ordered_json row = {{"values", std::move(values)},
+                                  {"engine", jobs[i].engine},
+                                  {"status", errors[i].empty() ? s.status : "error"}};
+    if (errors[i].empty()) {
+      row["folder"] = label(jobs[i].point) + "/" + jobs[i].engine;
+      if (results[i].diverged) {
+        row["diverged_at"] = results[i].diverged_at;
+        row["diverged_channel"] = results[i].diverged_channel;
+      }
+      row["metrics"] = std::move(metrics);
+    } else {
+      row["error"] = errors[i];
+      row["internal_error"] = internal[i] != 0;
+    }
+    rows.push_back(std::move(row));
   }
-  std::filesystem::create_directories(base);
+  nlohmann::ordered_json j = JsonVersionFields();
+  j["scenario"] = name;
+  j["file"] = o.scenario_path;
+  j["overrides"] = o.overrides;
+  nlohmann::ordered_json axes = nlohmann::ordered_json::array();
+  for (const SweepAxis& a : o.axes) axes.push_back({{"key", a.key}, {"values", a.values}});
+  j["axes"] = std::move(axes);
+  j["passed"] = verdicts.exit_code() == kExitOk;
+  j["metric_units"] = metric_units;
+  j["points"] = std::move(rows);
   WriteFileAtomically(base + "/sweep.csv", csv);
   WriteFileAtomically(base + "/sweep.md", md);
-  if (!o.quiet) fmt::print("wrote {}/sweep.csv and sweep.md ({} runs)\n", base, jobs.size());
-  return ExitCodeOf(summaries);
+  WriteFileAtomically(base + "/sweep.json", j.dump(2) + "\n");
+  stage.Commit();
+  if (!o.quiet) {
+    fmt::print("wrote {}/sweep.csv, sweep.md and sweep.json ({} runs)\n",
+               stage.target().string(), jobs.size());
+  }
+  return verdicts;
 }
 
 }  // namespace lb

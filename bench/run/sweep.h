@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "bench/run/exit_codes.h"
+
 namespace lb {
 
 /// Calls fn(i) once for every i in [0, count) on min(jobs, count) threads (jobs <= 0: one per
@@ -40,9 +42,14 @@ struct SweepOptions {
   bool quiet = false;
 };
 
-/// Runs the grid; writes OUT/<scenario>/<point>/<engine>/... and OUT/<scenario>/sweep.csv
-/// and sweep.md. Returns the exit code (1 if a declared check failed anywhere).
-/// Configuration errors of any point are thrown before anything runs.
-int RunSweep(const SweepOptions& options);
+/// Runs the grid into OUT/<scenario>/sweep/ (built beside it and swapped in when complete):
+/// <point>/<engine>/... per point, sweep.csv, sweep.md and sweep.json, a row for every point
+/// with its status (ok | diverged | failed_checks | error: <message>). A point that cannot run
+/// (an error while building or writing it) is kept as such and the others still run. Returns
+/// the verdicts: every point's run (JudgeRun), named by its keys and values; an error is a
+/// failed verdict, an internal error (not a ConfigError) recorded as such (exit 3).
+/// Configuration errors of any point (loading it) are thrown before anything runs, naming the
+/// point.
+Verdicts RunSweep(const SweepOptions& options);
 
 }  // namespace lb

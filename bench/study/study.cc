@@ -14,7 +14,9 @@
 #include "bench/core/error.h"
 #include "bench/record/recorder.h"
 #include "bench/run/evaluate.h"
+#include "bench/run/exit_codes.h"
 #include "bench/run/runner.h"
+#include "bench/run/staged_output.h"
 #include "bench/run/sweep.h"
 #include "bench/study/study_steps.h"
 
@@ -146,6 +148,11 @@ std::vector<StudyRow> RowsOf(const Study& study, const std::vector<Condition>& p
       if (row.ran) {
         row.folder = jobs[j].folder;
         row.metrics = jobs[j].metrics;
+        if (!jobs[j].error.empty()) {
+          row.metrics = StudyMetrics{};
+          row.metrics.status = "error";
+          row.metrics.classification = "error: " + jobs[j].error;
+        }
       } else {
         row.metrics.status = "not run";
         row.metrics.classification = "not run";
@@ -173,7 +180,10 @@ StudyResult RunStudy(const StudyOptions& opt) {
   CheckStep(study, base, "the base scenario " + study.scenario);
   const std::vector<Condition> points = GridOf(study);
   const std::vector<Scenario> point_scenarios = LoadGrid(study, points, opt.overrides);
-  const std::string dir = opt.out_dir + "/" + study.name;
+  // Built beside OUT/<name>/ and swapped in when complete: no table, plot or run folder of an
+  // earlier study survives, and an interrupted study leaves the previous one.
+  StagedOutput stage(opt.out_dir + "/" + study.name);
+  const std::string dir = stage.dir().string();
   say(fmt::format("study {}: {} ({} conditions x {} controllers, base {})", study.name,
                   study.source_file, points.size(), study.controllers.size(), study.scenario));
 
@@ -202,7 +212,9 @@ StudyResult RunStudy(const StudyOptions& opt) {
     const std::string td = dir + "/tune/" + PathComponent(study.controllers[k].label);
     fs::create_directories(td);
     if (tuned[k].ok) WriteControllerFile(tuned[k].tuned, td);
-    ordered_json j = {{"label", study.controllers[k].label}, {"ok", tuned[k].ok}};
+    ordered_json j = JsonVersionFields();
+    j["label"] = study.controllers[k].label;
+    j["ok"] = tuned[k].ok;
     j.update(tuned[k].json);
     WriteFileAtomically(td + "/tune.json", j.dump(2) + "\n");
   }
@@ -225,37 +237,71 @@ StudyResult RunStudy(const StudyOptions& opt) {
   const std::string unit = TableUnit(study, jobs.empty() ? base : jobs.front().scenario);
   std::atomic<size_t> done{0};
   ParallelFor(jobs.size(), opt.jobs, [&](size_t i) {
-    const std::string what = RunOne(study, dir, unit, &jobs[i]);
+    std::string what;
+    try {
+      what = RunOne(study, dir, unit, &jobs[i]);
+    } catch (const ConfigError& e) {
+      jobs[i].error = e.what();
+      what = "error: " + jobs[i].error;
+    } catch (const std::exception& e) {
+      jobs[i].error = e.what();
+      jobs[i].internal = true;
+      what = "internal error: " + jobs[i].error;
+    }
     say(fmt::format("[{}/{}] {} {}: {}", ++done, jobs.size(), points[jobs[i].condition].id,
                     study.controllers[jobs[i].controller].label, what));
   });
 
   StudyResult out;
-  out.dir = dir;
+  out.dir = stage.target().string();
   out.rows = RowsOf(study, points, jobs, job_of);
+  // The verdicts: every controller obtained, every run ran, the plots written. An unstable or
+  // not settled cell is a result of the comparison, not a failed verdict.
+  Verdicts verdicts;
   for (size_t k = 0; k < nc; ++k) {
-    if (!tuned[k].ok) out.tune_errors[study.controllers[k].label] = tuned[k].error;
+    const std::string& label = study.controllers[k].label;
+    if (!tuned[k].ok) out.tune_errors[label] = tuned[k].error;
+    verdicts.Judge(tuned[k].ok, fmt::format("{}/tune/{}", study.name, label),
+                   "could not be tuned (its rows not run): " + tuned[k].error);
   }
-  out.exit_code = out.tune_errors.empty() ? 0 : 1;
-  fs::create_directories(dir);
+  size_t unstable = 0, not_settled = 0;
+  for (const StudyRun& r : jobs) {
+    const std::string where = study.name + "/" + r.folder;
+    if (r.internal) {
+      verdicts.Internal(where, r.error);
+    } else {
+      verdicts.Judge(r.error.empty(), where, "could not run: " + r.error);
+    }
+    unstable += r.error.empty() && r.metrics.classification == "unstable";
+    not_settled += r.error.empty() && r.metrics.classification == "not settled";
+  }
 
   // table.md, table.csv, plots, study.json, study.toml
   out.table_md = StudyTableMd(study, points, out.rows, tuned, unit, base.name);
   WriteFileAtomically(dir + "/table.md", out.table_md);
   WriteFileAtomically(dir + "/table.csv", StudyTableCsv(study, out.rows));
-  const std::string plot_error = WriteStudyPlots(study, points, jobs, job_of, unit, dir, say);
+  const std::string plot_error =
+      stage.Final(WriteStudyPlots(study, points, jobs, job_of, unit, dir, say));
+  verdicts.Judge(plot_error.empty(), study.name + "/plots", "plots failed: " + plot_error);
+  out.exit_code = verdicts.exit_code();
+  out.verdicts = verdicts.SummaryLine();
   const ordered_json j = StudyJson(study, opt, out, jobs, job_of, tuned, unit, plot_error);
   WriteFileAtomically(dir + "/study.json", j.dump(2) + "\n");
   WriteFileAtomically(dir + "/study.toml",
                       "# The effective study (defaults written out, paths resolved).\n" +
                           TomlToString(TomlWriter::ToTable(study)));
+  stage.Commit();
 
   if (!opt.quiet) {
     fmt::print("\n{}\n", out.table_md);
     for (const auto& [label, error] : out.tune_errors) {
       fmt::print("controller {} could not be tuned: {}\n", label, error);
     }
-    fmt::print("-> {}/\n", dir);
+    fmt::print("-> {}/\n", out.dir);
+    fmt::print("results: {} of {} runs unstable, {} not settled (results of the comparison, "
+               "not failed verdicts)\n",
+               unstable, jobs.size(), not_settled);
+    fmt::print("{}\n", out.verdicts);
   }
   return out;
 }

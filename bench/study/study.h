@@ -237,7 +237,12 @@ struct StudyRow {
 
 /// What RunStudy produced.
 struct StudyResult {
-  int exit_code = 0;           ///< 0 ok; 1 a controller could not be tuned (its rows not run).
+  /// The exit code of the one rule (bench/run/exit_codes.h): 0 every controller was obtained,
+  /// every run ran and the plots were written; 1 a controller could not be tuned (its rows not
+  /// run), a run could not run or the plots failed; 3 an internal error in a run. An unstable
+  /// or not settled cell is a result of the comparison, not a failure.
+  int exit_code = 0;
+  std::string verdicts;        ///< The "verdicts: ..." summary line (printed last).
   std::string dir;             ///< OUT/<study name>
   std::vector<StudyRow> rows;  ///< Condition-major, controllers in file order.
   std::map<std::string, std::string> tune_errors;  ///< label -> why tuning failed.
@@ -248,8 +253,9 @@ struct StudyResult {
 /// configuration error stops the study before anything runs), tunes each controller once on
 /// the nominal base (in parallel), runs every point × controller on `jobs` threads, writes
 /// OUT/<name>/{tune/<label>/, runs/<point>/<label>/, table.md, table.csv, plots/, study.json,
-/// study.toml}. Output files do not depend on `jobs`. ConfigError propagates (exit 2); a
-/// tuning experiment that fails is reported and its rows are "not run" (exit_code 1).
+/// study.toml}, built beside OUT/<name>/ and swapped in when complete. Output files do not
+/// depend on `jobs`. ConfigError propagates (exit 2); a tuning experiment that fails is
+/// reported and its rows are "not run" (exit_code 1).
 StudyResult RunStudy(const StudyOptions& options);
 
 }  // namespace lb

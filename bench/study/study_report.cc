@@ -88,7 +88,7 @@ ordered_json StudyJson(const Study& study, const StudyOptions& opt, const StudyR
                        const std::vector<StudyTuned>& tuned, const std::string& unit,
                        const std::string& plot_error) {
   const size_t nc = study.controllers.size();
-  ordered_json j;
+  ordered_json j = JsonVersionFields();
   j["study"] = study.name;
   j["description"] = study.description;
   j["file"] = study.source_file;
@@ -153,6 +153,8 @@ ordered_json StudyJson(const Study& study, const StudyOptions& opt, const StudyR
   j["runs"] = std::move(run_list);
   j["plots_error"] = plot_error;
   j["exit_code"] = out.exit_code;
+  j["passed"] = out.exit_code == 0;
+  j["verdicts"] = out.verdicts;
   return j;
 }
 

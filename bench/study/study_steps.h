@@ -63,6 +63,8 @@ struct StudyRun {
   std::string folder;  ///< Relative to the study's output folder.
   RunResult result;
   StudyMetrics metrics;
+  std::string error;      ///< Why the run could not run or be evaluated; "" = it ran.
+  bool internal = false;  ///< `error` is not a ConfigError: a bug (exit 3).
 };
 
 /// table.md: the chapter's layout and the controllers.

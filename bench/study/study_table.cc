@@ -93,6 +93,8 @@ std::string StudyTableMd(const Study& study, const std::vector<Condition>& point
     const StudyMetrics& m = r.metrics;
     if (!r.ran) {
       md += " not run (tuning failed) |||\n";
+    } else if (m.status == "error") {
+      md += " " + m.classification + " |||\n";
     } else if (m.classification == "unstable") {
       md += " unstable |||\n";
     } else {

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "bench/core/error.h"
+#include "bench/tune/tune_error.h"
 #include "bench/tune/ultimate_gain_steps.h"
 #include "controllers/pid/pid.h"
 
@@ -60,7 +61,7 @@ bool Search::Experiment(double k) {
             ? fmt::format("bracket k in [{:g}, {:g}], relative width {:.3g} > tune.rel_tol = {:g}",
                           res_.k_lo, res_.k_hi, (res_.k_hi - res_.k_lo) / res_.k_lo, o_.rel_tol)
             : fmt::format("still expanding, last k = {:g} decaying", res_.k_lo);
-    throw ConfigError(
+    throw NoDesignError(
         fmt::format("tune pid: tune.max_experiments = {} reached ({}); give a larger "
                     "tune.max_experiments, a larger tune.rel_tol or tune.k_factor",
                     o_.max_experiments, where));
@@ -87,7 +88,7 @@ bool Search::Experiment(double k) {
   res_.log.push_back(x);
   if (progress_) progress_(x);
   if (x.diverged && x.peaks < 2) {
-    throw ConfigError(fmt::format(
+    throw NoDesignError(fmt::format(
         "tune pid: the P-only loop diverges without oscillating at k = {:g} (at t = {:g} s): "
         "there is no ultimate gain of the Ziegler–Nichols kind; check the sign of the plant "
         "gain (the search uses k > 0 with e = r - y) or give a smaller tune.k_min",
@@ -118,7 +119,7 @@ void Interpolate(const UltimateGainExperiment& xl, const UltimateGainExperiment&
   } else if (std::isfinite(xl.period)) {
     res->tu = xl.period;
   } else {
-    throw ConfigError(fmt::format(
+    throw NoDesignError(fmt::format(
         "tune pid: no oscillation period measured at k = {:g} or {:g} (bracket of K_u); give a "
         "larger tune.max_duration or a smaller tune.peak_threshold",
         res->k_lo, res->k_hi));
@@ -138,7 +139,7 @@ UltimateGainResult GainSearch(const Scenario& base, const TuneLoop& loop,
     if (search.Experiment(k)) {
       if (!have_lo) {
         const UltimateGainExperiment& x = res.log.back();
-        throw ConfigError(fmt::format(
+        throw NoDesignError(fmt::format(
             "tune pid: the P-only loop is already unstable at tune.k_min = {:g} (decay ratio "
             "{:.4g} per period): give a smaller tune.k_min{}",
             k, x.decay_ratio,
@@ -157,7 +158,7 @@ UltimateGainResult GainSearch(const Scenario& base, const TuneLoop& loop,
     have_lo = true;
     res.k_lo = k;
     if (k >= o.k_max) {
-      throw ConfigError(fmt::format(
+      throw NoDesignError(fmt::format(
           "tune pid: no finite ultimate gain up to tune.k_max = {:g}: the loop stays stable (the "
           "last experiment, k = {:g}, decays with ratio {:.4g} per period; e.g. a plant of "
           "relative degree <= 2 without delay) — give a larger tune.k_max or use another rule",

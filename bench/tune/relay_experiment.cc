@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "bench/core/error.h"
+#include "bench/tune/tune_error.h"
 #include "bench/tune/ultimate_gain_steps.h"
 #include "controllers/relay/relay.h"
 
@@ -49,14 +50,14 @@ UltimateGainResult RelayExperiment(const Scenario& base, const TuneLoop& loop,
   res.experiments = 1;
   if (progress) progress(x);
   if (x.classification != "limit_cycle" || !std::isfinite(x.period)) {
-    throw ConfigError(fmt::format(
+    throw NoDesignError(fmt::format(
         "tune pid: relay experiment (tune.relay_amplitude = {:g}, tune.relay_hysteresis = {:g}) "
         "{}: no limit cycle to measure",
         d, eps, x.diverged ? "diverged" : "settled without oscillating"));
   }
   const double ts = base.controller.period;
   if (x.period < 8 * ts) {
-    throw ConfigError(fmt::format(
+    throw NoDesignError(fmt::format(
         "tune pid: the relay limit cycle has the period {:g} s = {:.3g} controller periods: it "
         "chatters at the sampling rate, so the loop's phase never reaches -180 degrees (no "
         "finite ultimate gain, e.g. a plant of relative degree <= 2 without delay) — use "
@@ -65,7 +66,7 @@ UltimateGainResult RelayExperiment(const Scenario& base, const TuneLoop& loop,
   }
   const double a = x.amplitude;
   if (!(a > eps)) {
-    throw ConfigError(fmt::format(
+    throw NoDesignError(fmt::format(
         "tune pid: relay oscillation amplitude a = {:g} <= tune.relay_hysteresis = {:g}: give a "
         "smaller hysteresis or a larger tune.relay_amplitude",
         a, eps));

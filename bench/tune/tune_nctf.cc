@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "bench/core/error.h"
+#include "bench/tune/tune_error.h"
 #include "bench/core/signal.h"
 #include "bench/record/recorder.h"
 #include "bench/report/metrics.h"
@@ -289,7 +290,7 @@ NctfTuneResult TuneNctf(const Scenario& exp, const NctfTuneOptions& o,
       r.design = design;
       *partial = r;
     }
-    throw ConfigError(
+    throw NoDesignError(
         o.wn > 0
             ? fmt::format("tune nctf on {}: no stable design at tune.wn = {:g}: {}", where, o.wn,
                           r.candidates.front().message)

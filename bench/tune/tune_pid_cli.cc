@@ -6,7 +6,10 @@
 
 #include "bench/record/recorder.h"
 #include "bench/run/evaluate.h"
+#include "bench/run/exit_codes.h"
 #include "bench/run/runner.h"
+#include "bench/run/staged_output.h"
+#include "bench/tune/tune_error.h"
 #include "bench/tune/tune_pid.h"
 
 namespace lb {
@@ -34,7 +37,24 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
         ++n, options.method == "relay" ? "d" : "k", x.k, x.classification, x.decay_ratio, x.period,
         x.peaks, x.duration, x.diverged ? ", diverged" : "");
   };
-  const PidTuning t = TunePid(base, rule_name, options, print);
+  // Built beside OUT/<scenario>/tune_pid/ and swapped in when complete: no controller.toml of
+  // an earlier tuning survives a tuning that found none.
+  StagedOutput stage(out_dir + "/" + base.name + "/tune_pid");
+  const std::string dir = stage.dir().string();
+  const std::string where = base.name + "/tune_pid";
+  Verdicts verdicts;
+  PidTuning t;
+  try {
+    t = TunePid(base, rule_name, options, print);
+  } catch (const NoDesignError& e) {
+    // The experiments ran and found no ultimate gain: a result (exit 1), kept in tune.json.
+    nlohmann::ordered_json j = JsonVersionFields();
+    j["scenario"] = base.name;
+    j["file"] = base.source_file;
+    j["method"] = options.method;
+    return EndWithoutDesign(e, std::move(j), &stage, where, &verdicts);
+  }
+  verdicts.Pass();
   const UltimateGainResult& res = t.result;
   fmt::print("  K_u = {:.7g}, T_u = {:.7g} s ({} experiments; loop {} -> {} -> {})\n", res.ku,
              res.tu, res.experiments, res.reference, res.measurement, res.command);
@@ -43,22 +63,25 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
   fmt::print("  rule {} ({}): {}\n  -> k = {:.7g}, ti = {:.7g} s, td = {:.7g} s\n", t.rule.name,
              t.rule.structure, t.rule.formula, g.k, g.ti, g.td);
 
-  const std::string dir = out_dir + "/" + base.name + "/tune_pid";
-  std::filesystem::create_directories(dir);
   WriteControllerFile(t.controller, dir);
-  nlohmann::ordered_json j = PidTuneJson(base, res, t.rule, g);
+  nlohmann::ordered_json j = JsonVersionFields();
+  j.update(PidTuneJson(base, res, t.rule, g));
 
   // Verification: the scenario with the tuned controller.
-  const Scenario tuned = WithController(base, t.controller.controller, dir + "/controller.toml");
+  const Scenario tuned = WithController(base, t.controller.controller,
+                                        stage.target().string() + "/controller.toml");
   const RunResult run = RunScenario(tuned, "");
   const Summary sum = Evaluate(tuned, run);
   WriteRunFolder(tuned, sum, dir + "/verify");
+  JudgeRun(sum, where + "/verify", &verdicts);
   j["verify"] = {{"status", sum.status}, {"diverged", run.diverged}};
+  j["passed"] = verdicts.exit_code() == kExitOk;
   WriteFileAtomically(dir + "/tune.json", j.dump(2) + "\n");
+  stage.Commit();
   fmt::print("  verify: {}\n", OneLineResult(sum));
-  fmt::print("  -> {}/\n", dir);
-  if (run.diverged) return 1;
-  return ExitCodeOf({sum});
+  fmt::print("  -> {}/\n", stage.target().string());
+  fmt::print("{}\n", verdicts.SummaryLine());
+  return verdicts.exit_code();
 }
 
 }  // namespace lb

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "bench/core/error.h"
+#include "bench/tune/tune_error.h"
 #include "bench/core/signal.h"
 #include "bench/record/recorder.h"
 #include "bench/run/runner.h"
@@ -191,7 +192,7 @@ Analysed RunUntilAnalysable(const std::function<Response(double)>& run_at, doubl
     const size_t m = r.a.peak_times.size();
     if (r.response.diverged || m >= needed || r.a.settled) return r;
     if (*duration >= o.max_duration) {
-      throw ConfigError(fmt::format(
+      throw NoDesignError(fmt::format(
           "tune pid: {}: the response neither settles nor shows {} peaks within "
           "tune.max_duration = {:g} s ({} peaks found); give a larger tune.max_duration",
           what, needed, o.max_duration, m));

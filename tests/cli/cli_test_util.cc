@@ -69,6 +69,13 @@ CliResult Cli(const std::vector<std::string>& args) {
   return Shell(Command("env -u LOOPBENCH_SCENARIOS ", args));
 }
 
+CliResult CliKilledAfter(double seconds, const std::vector<std::string>& args) {
+  // SIGTERM, which loopbench does not catch: it ends as a kill would, and timeout (which sends
+  // it to its process group, itself ignoring it) lives on to reap it.
+  return Shell(Command(fmt::format("timeout -s TERM {:g} env -u LOOPBENCH_SCENARIOS ", seconds),
+                       args));
+}
+
 CliResult CliWithScenarioDir(const std::string& scenario_dir,
                              const std::vector<std::string>& args) {
   return Shell(Command("LOOPBENCH_SCENARIOS=" + ShellQuote(scenario_dir) + " ", args));
@@ -118,7 +125,9 @@ std::vector<std::string> PartialFiles(const std::string& dir) {
   if (!fs::exists(dir)) return out;
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
     const std::string name = e.path().filename().string();
-    if (name.size() >= 8 && name.compare(name.size() - 8, 8, ".partial") == 0) {
+    const bool staged = name.find(".partial-") != std::string::npos ||
+                        name.find(".old-") != std::string::npos;
+    if (staged || (name.size() >= 8 && name.compare(name.size() - 8, 8, ".partial") == 0)) {
       out.push_back(e.path().string());
     }
   }

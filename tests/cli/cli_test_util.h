@@ -30,6 +30,10 @@ struct CliResult {
 /// unset), capturing stdout+stderr and the exit code.
 CliResult Cli(const std::vector<std::string>& args);
 
+/// Cli(), terminated by SIGTERM after `seconds` if it has not ended by then (an interrupted
+/// command: code 124, timeout's exit status then).
+CliResult CliKilledAfter(double seconds, const std::vector<std::string>& args);
+
 /// Cli() with LOOPBENCH_SCENARIOS=`scenario_dir` (what `list` and `demo` read).
 CliResult CliWithScenarioDir(const std::string& scenario_dir, const std::vector<std::string>& args);
 
@@ -55,7 +59,8 @@ std::string ReadText(const std::string& path);
 /// Parses the JSON file at `path` (which must exist).
 nlohmann::json ReadJson(const std::string& path);
 
-/// Every file under `dir` whose name ends in ".partial".
+/// Every entry under `dir` left by an unfinished write: a file whose name ends in ".partial", a
+/// staged folder "<name>.partial-<pid>" or a replaced one "<name>.old-<pid>".
 std::vector<std::string> PartialFiles(const std::string& dir);
 
 /// Parsed signals.csv: the header names and the time column. Reading checks that every row

@@ -49,18 +49,26 @@ TEST_CASE("cli --engine all on scara_open_loop writes parity.md and parity.json"
   const Csv ref = ReadSignals(base + "/reference/signals.csv");
   const json parity = ReadJson(base + "/parity.json");
   const std::string md = ReadText(base + "/parity.md");
+  CHECK(parity.at("schema_version") == 1);
+  CHECK(parity.at("loopbench_version").is_string());
+  CHECK(parity.at("scenario") == s.name);
+  CHECK(parity.at("passed") == true);
+  CHECK(Contains(r.output, "verdicts: "));
+  CHECK_FALSE(Contains(r.output, "FAILED"));
   for (const std::string& e : engines) {
     if (e == "reference") continue;
     INFO("engine " << e);
-    REQUIRE(parity.contains(e));
+    REQUIRE(parity.at("engines").contains(e));
     CHECK(Contains(md, e));
     CHECK(Contains(r.output, "parity " + e));
-    const json& pe = parity.at(e);
+    CHECK(parity.at("engines").at(e).at("passed") == true);
+    const json& pe = parity.at("engines").at(e).at("channels");
     for (size_t c = 1; c < ref.header.size(); ++c) {
       const std::string& ch = ref.header[c];
       INFO("channel " << ch);
       REQUIRE(pe.contains(ch));
       const json& p = pe.at(ch);
+      CHECK(p.at("unit").is_string());
       CHECK(p.at("tolerance").get<double>() == Approx(s.report.parity_tolerance));
       CHECK(p.at("max_excursion").is_number());
       CHECK(p.at("max_excursion").get<double>() >= 0);
@@ -68,6 +76,34 @@ TEST_CASE("cli --engine all on scara_open_loop writes parity.md and parity.json"
       CHECK(p.at("passed").is_boolean());
       CHECK(Contains(md, "`" + ch + "`"));
     }
+  }
+}
+
+TEST_CASE("cli a parity failure under --engine all exits 1 naming the engine and channels",
+          "[cli][parity][exit]") {
+  const Scenario s = LoadScenario(ShippedScenario("scara_open_loop"));
+  const std::string dir = CaseDir("parity_fail");
+  // A tube a billionth of the range wide: the first-order engines leave it on every angle.
+  const CliResult r =
+      RunOnAllEngines(s, dir + "/out", 0.05, {"--set", "report.parity_tolerance=1e-9"});
+  INFO(r.output);
+  CHECK(r.code == 1);
+  const json parity = ReadJson(dir + "/out/" + s.name + "/parity.json");
+  CHECK(parity.at("passed") == false);
+  for (const std::string& e : ModelEngines(FindModel(s.model.type))) {
+    if (e == "reference") continue;
+    INFO("engine " << e);
+    CHECK(parity.at("engines").at(e).at("passed") == false);
+    CHECK(Contains(r.output, s.name + "/parity " + e + " vs reference: "));
+  }
+  // Every run itself passed: the verdict line names parity, not the runs.
+  const std::string last = r.output.substr(r.output.rfind("verdicts:"));
+  CHECK(Contains(last, "FAILED"));
+  CHECK(Contains(last, "outside the 1e-09 tube: "));
+  CHECK(Contains(last, "x/joint1/angle"));
+  CHECK_FALSE(Contains(last, s.name + "/bullet:"));
+  for (const std::string& e : ModelEngines(FindModel(s.model.type))) {
+    CHECK(ReadJson(dir + "/out/" + s.name + "/" + e + "/summary.json").at("status") == "ok");
   }
 }
 
@@ -119,7 +155,10 @@ TEST_CASE("cli the run folder scenario.toml reproduces its signals.csv", "[cli][
     const std::string run = dir + "/a/" + s.name + "/" + e;
     const CliResult again = Cli({"run", run + "/scenario.toml", "--out", dir + "/b"});
     INFO(again.output);
-    CHECK(again.code == first.code);
+    // The same run verdict (the first run's exit code also carries its parity verdicts).
+    CHECK((again.code == 0 || again.code == 1));
+    CHECK(ReadJson(dir + "/b/" + s.name + "/" + e + "/summary.json").at("status") ==
+          ReadJson(run + "/summary.json").at("status"));
     CHECK(ReadText(run + "/signals.csv") ==
           ReadText(dir + "/b/" + s.name + "/" + e + "/signals.csv"));
   }

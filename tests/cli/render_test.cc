@@ -64,7 +64,7 @@ TEST_CASE("cli --render on a model without bodies writes plots and no video", "[
   REQUIRE(fs::is_directory(run + "/plots"));
   const auto plots = std::distance(fs::directory_iterator(run + "/plots"), {});
   CHECK(plots > 0);
-  CHECK(render.at("plots") == std::to_string(plots));
+  CHECK(render.at("plots") == plots);  // a number
   // Nothing to re-render either.
   const CliResult re = Cli({"render", run});
   INFO(re.output);

@@ -51,6 +51,21 @@ TEST_CASE("cli run writes DIR/scenario/engine with scenario.toml signals.csv sum
     }
     CHECK(j.at("checks").is_array());
     CHECK(j.at("checks").empty());
+    // Versions, and a unit for every metric: the plant output is dimensionless ("-") here,
+    // so the IAE is in s, the overshoot in %, the settling time in s.
+    CHECK(j.at("loopbench_version").is_string());
+    CHECK_FALSE(j.at("loopbench_version").get<std::string>().empty());
+    CHECK(j.at("schema_version") == 1);
+    REQUIRE(j.at("metric_units").is_object());
+    for (const auto& [name, value] : j.at("metrics").items()) {
+      INFO("metric " << name);
+      CHECK(j.at("metric_units").contains(name));
+    }
+    const std::string out_unit = j.at("units").at("y/plant/output").get<std::string>();
+    CHECK(j.at("metric_units").at("plant.overshoot") == "%");
+    CHECK(j.at("metric_units").at("plant.settling_time") == "s");
+    CHECK(j.at("metric_units").at("plant.iae") ==
+          (out_unit == "-" || out_unit.empty() ? "s" : out_unit + "*s"));
 
     // The recorded grid: t = 0, 0.002, ..., 0.05 (record.period 0.002, duration 0.05).
     const Csv csv = ReadSignals(run + "/signals.csv");
@@ -135,6 +150,10 @@ TEST_CASE("cli failed check exits 1 with status failed_checks", "[cli][run][chec
   }
   CHECK(saw_overshoot);
   CHECK(j.at("metrics").contains("plant.overshoot"));
+  // The verdict line names the run and the failed check, not the one that passed.
+  const std::string last = c.result.output.substr(c.result.output.rfind("verdicts:"));
+  CHECK(Contains(last, "1 of 1 FAILED: cli_lti/reference: failed checks: plant.overshoot"));
+  CHECK_FALSE(Contains(last, "plant.u_peak"));
 }
 
 TEST_CASE("cli passing checks exit 0 with status ok", "[cli][run][checks]") {
@@ -197,9 +216,31 @@ TEST_CASE("cli diverged run with a check exits 1 with status diverged and the ro
   CHECK(Contains(c.result.output, j.at("diverged_channel").get<std::string>()));
 }
 
-TEST_CASE("cli diverged run without checks exits 0 but still says diverged",
-          "[cli][run][divergence]") {
-  CheckDiverged(RunText("diverged_no_check", UnstableText()), 0);
+TEST_CASE("cli diverged run without checks exits 1 and says where it diverged",
+          "[cli][run][divergence][exit]") {
+  const CaseRun c = RunText("diverged_no_check", UnstableText());
+  const json j = CheckDiverged(c, 1);
+  REQUIRE(j.at("checks").empty());  // nothing declared: the divergence alone fails the run
+  const std::string last = c.result.output.substr(c.result.output.rfind("verdicts:"));
+  CHECK(Contains(last, "verdicts: 1 of 1 FAILED: cli_unstable/reference: diverged at t = "));
+  CHECK(Contains(last, j.at("diverged_channel").get<std::string>()));
+}
+
+TEST_CASE("cli the shipped b-hat sweep scenario with b-hat = 10 diverges and exits 1",
+          "[cli][run][divergence][exit]") {
+  const std::string dir = CaseDir("bhat10");
+  const CliResult r = Cli({"run", ShippedScenario("lti_tdc_bhat_sweep"), "--set",
+                           "controller.params.bhat=10", "--out", dir + "/out"});
+  INFO(r.output);
+  CHECK(r.code == 1);
+  const json j = ReadJson(dir + "/out/lti_tdc_bhat_sweep/reference/summary.json");
+  CHECK(j.at("status") == "diverged");
+  CHECK(Contains(r.output, "FAILED: lti_tdc_bhat_sweep/reference: diverged at t = "));
+  // Without the override the same scenario passes.
+  const CliResult ok = Cli({"run", ShippedScenario("lti_tdc_bhat_sweep"), "--out", dir + "/ok"});
+  INFO(ok.output);
+  CHECK(ok.code == 0);
+  CHECK(Contains(ok.output, "verdicts: 1 passed"));
 }
 
 TEST_CASE("cli a non-finite state ends the run as diverged", "[cli][run][divergence]") {

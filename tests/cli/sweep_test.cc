@@ -1,6 +1,6 @@
 // `loopbench sweep`: the grid comes from --vary or, without it, from the scenario's [sweep]
-// vary list; one run folder per point and engine, sweep.csv and sweep.md; nothing to sweep is
-// a usage error.
+// vary list; OUT/<scenario>/sweep/ holds one run folder per point and engine, sweep.csv,
+// sweep.md and sweep.json; nothing to sweep is a usage error.
 
 #include <catch2/catch.hpp>
 #include <filesystem>
@@ -37,20 +37,20 @@ TEST_CASE("cli sweep runs one folder per point of --vary or of the [sweep] list"
     for (const char* point : {"k=2", "k=5"}) {
       for (const std::string& e : ModelEngines(FindModel("lti"))) {
         INFO(point << " " << e);
-        CHECK(fs::exists(dir + "/out/cli_lti/" + point + "/" + e + "/signals.csv"));
+        CHECK(fs::exists(dir + "/out/cli_lti/sweep/" + point + "/" + e + "/signals.csv"));
       }
     }
-    CHECK_FALSE(fs::exists(dir + "/out/cli_lti/seed=1"));
-    CHECK(fs::exists(dir + "/out/cli_lti/sweep.csv"));
-    CHECK(fs::exists(dir + "/out/cli_lti/sweep.md"));
+    CHECK_FALSE(fs::exists(dir + "/out/cli_lti/sweep/seed=1"));
+    CHECK(fs::exists(dir + "/out/cli_lti/sweep/sweep.csv"));
+    CHECK(fs::exists(dir + "/out/cli_lti/sweep/sweep.md"));
   }
   SECTION("the scenario's [sweep] vary list") {
     const CliResult r = Cli({"sweep", file, "--out", dir + "/out"});
     INFO(r.output);
     REQUIRE(r.code == 0);
-    CHECK(fs::exists(dir + "/out/cli_lti/seed=1/reference/signals.csv"));
-    CHECK(fs::exists(dir + "/out/cli_lti/seed=2/reference/signals.csv"));
-    const std::string csv = ReadText(dir + "/out/cli_lti/sweep.csv");
+    CHECK(fs::exists(dir + "/out/cli_lti/sweep/seed=1/reference/signals.csv"));
+    CHECK(fs::exists(dir + "/out/cli_lti/sweep/seed=2/reference/signals.csv"));
+    const std::string csv = ReadText(dir + "/out/cli_lti/sweep/sweep.csv");
     INFO(csv);
     CHECK(Contains(csv, "seed"));
   }

@@ -1,6 +1,6 @@
 // `loopbench tune pid|nctf` and `loopbench study` through the command line: bad design
 // inputs and files exit 2 naming the quantity (the tuners' and the study's results are tested
-// in tests/tune and tests/study).
+// in tests/tune and tests/study, their exit 1 in exit_codes_test.cc).
 
 #include <catch2/catch.hpp>
 #include <string>
@@ -27,11 +27,7 @@ TEST_CASE("cli tune nctf and tune pid: bad design inputs exit 2 naming the quant
     CheckExit2(Cli({"tune", "nctf", exp, "--tune", "omega=3", "--out", out}),
                {"tune.omega", "wn_min"});
   }
-  SECTION("a gain search that finds no oscillation below its limit") {
-    const std::string scenario = ShippedScenario("two_mass_nctf_step");
-    CheckExit2(Cli({"tune", "pid", scenario, "--tune", "k_max=5", "--out", out}),
-               {"tune.k_max = 5"});
-  }
+  // A gain search that finds no oscillation below its limit ran: exit 1 (exit_codes_test.cc).
 }
 
 TEST_CASE("cli study of a missing file exits 2 naming the file", "[cli][study][usage]") {

@@ -108,7 +108,11 @@ max = 1e30
   CHECK(sum.status == "diverged");
   REQUIRE(sum.checks.size() == 1);
   CHECK_FALSE(sum.checks[0].passed);  // a diverged run fails every declared check
-  CHECK(ExitCodeOf({sum}) == 1);
+  Verdicts verdicts;
+  JudgeRun(sum, "unstable/reference", &verdicts);
+  CHECK(verdicts.exit_code() == kExitFailed);
+  CHECK(verdicts.SummaryLine().find("unstable/reference: diverged at t = 0.44") !=
+        std::string::npos);
 }
 
 TEST_CASE("a period that is not a whole multiple of the step names both values", "[runner]") {

@@ -432,9 +432,16 @@ TEST_CASE("RunTunePid writes controller.toml, tune.json and a verification run",
   CHECK_THROWS_AS(RunTunePid(file.string(), {}, "nope", o, (dir / "out").string()), ConfigError);
   UltimateGainOptions stable = o;
   stable.k_max = 100;
-  CHECK_THROWS_WITH(RunTunePid(file.string(), {"model.params.poles=[-1.0, -1.0]"}, "zn", stable,
-                               (dir / "out").string()),
-                    Contains("k_max = 100"));
+  // No ultimate gain below k_max is a result of the experiments, not a typo: exit 1, the
+  // folder replaced by one whose tune.json says why, without a controller.toml.
+  CHECK(RunTunePid(file.string(), {"model.params.poles=[-1.0, -1.0]"}, "zn", stable,
+                   (dir / "out").string()) == 1);
+  std::ifstream failed_in(out / "tune.json");
+  const nlohmann::json failed = nlohmann::json::parse(failed_in);
+  CHECK(failed["passed"] == false);
+  CHECK_THAT(failed["error"].get<std::string>(), Contains("k_max = 100"));
+  CHECK_FALSE(fs::exists(out / "controller.toml"));
+  CHECK_FALSE(fs::exists(out / "verify"));
   fs::remove_all(dir);
 }
 
