@@ -265,7 +265,7 @@ Verdicts RunSweep(const SweepOptions& o) {
       const auto it = s.metrics.find(m);
       csv += ",";
       if (it != s.metrics.end() && std::isfinite(it->second)) {
-        csv += fmt::format("{:.17g}", it->second);
+        csv += fmt::format("{}", it->second);  // shortest round trip
       }
       if (it != s.metrics.end()) metrics[m] = JsonNumber(it->second);
     }

@@ -13,7 +13,8 @@
 namespace lb {
 namespace {
 
-std::string CsvNum(double v) { return std::isfinite(v) ? fmt::format("{:.17g}", v) : ""; }
+/// A table.csv cell: the shortest text that reads back to the same double; empty if not finite.
+std::string CsvNum(double v) { return std::isfinite(v) ? fmt::format("{}", v) : ""; }
 
 /// Formats a metric for the table (NaN = "-").
 std::string Cell(double v, const char* spec) {
