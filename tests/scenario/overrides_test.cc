@@ -43,7 +43,7 @@ std::string TomlError(const std::string& text) {
   return "";
 }
 
-TEST_CASE("--set values are TOML values", "[scenario][set]") {
+TEST_CASE("overrides: --set values are TOML values", "[scenario][set]") {
   const toml::table t = Set("a.x=0.5");
   CHECK(t.at_path("a.x").value_exact<double>() == 0.5);
   CHECK(Set("a.n=3").at_path("a.n").value_exact<int64_t>() == 3);
@@ -64,7 +64,7 @@ TEST_CASE("--set values are TOML values", "[scenario][set]") {
   CHECK(Set("a=1 # one").at_path("a").value_exact<int64_t>() == 1);
 }
 
-TEST_CASE("--set takes a plain word as a string, and nothing else that fails to parse",
+TEST_CASE("overrides: --set takes a plain word as a string, and nothing else that fails to parse",
           "[scenario][set]") {
   for (const char* word : {"ode", "open_loop", "two-mass", "_x1", "Bullet2", "a-"}) {
     INFO(word);
@@ -84,7 +84,7 @@ TEST_CASE("--set takes a plain word as a string, and nothing else that fails to 
   }
 }
 
-TEST_CASE("--set refuses a value that sets more than one key", "[scenario][set]") {
+TEST_CASE("overrides: --set refuses a value that sets more than one key", "[scenario][set]") {
   for (const char* text : {"1\nb = 2", "1\n[x]\ny = 2", "1\na.c = 2"}) {
     INFO(text);
     const std::string msg = ErrorOf([&] { Set(std::string("a.b=") + text); });
@@ -92,7 +92,7 @@ TEST_CASE("--set refuses a value that sets more than one key", "[scenario][set]"
   }
 }
 
-TEST_CASE("--set keys: quoted parts, '=' inside quotes, and what is not a key",
+TEST_CASE("overrides: --set keys: quoted parts, '=' inside quotes, and what is not a key",
           "[scenario][set]") {
   const toml::table q = Set("references.\"r/a=b\".x=1");
   CHECK(q.at_path("references")["r/a=b"]["x"].value_exact<int64_t>() == 1);
@@ -110,7 +110,7 @@ TEST_CASE("--set keys: quoted parts, '=' inside quotes, and what is not a key",
   CHECK_THAT(ErrorOf([&] { SetByPath(&root, "", "1"); }), Contains("empty key"));
 }
 
-TEST_CASE("--set merges into the table: other keys stay, a scalar is no table",
+TEST_CASE("overrides: --set merges into the table: other keys stay, a scalar is no table",
           "[scenario][set]") {
   toml::table root = toml::parse("duration = 1.0\n[physics]\nstep = 0.001\nengine = \"ode\"\n");
   ApplyOverride(&root, "physics.step=0.002");
