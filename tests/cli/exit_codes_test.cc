@@ -138,28 +138,28 @@ TEST_CASE("exit codes: a sweep with one diverging point exits 1, keeping every r
 TEST_CASE("exit codes: a sweep point that cannot run is a row 'error: ...' and exits 1",
           "[cli][exit][sweep]") {
   const std::string dir = CaseDir("exit_sweep_error_row");
-  WriteText(dir + "/good.csv", "time,v\n0,0\n0.05,1\n");
+  WriteText(dir + "/good_table", "time,v\n0,0\n0.05,1\n");
   // The reference is a table whose file is read when the point's run is built: one point
-  // names a file that does not exist.
+  // names a file that does not exist (plain words: a value with a dot would need TOML quotes).
   const std::string text =
       Replace(LtiText(), "type = \"step\"\nfinal = 1.0\nstart = 0.01\n",
-              "type = \"table\"\nfile = \"good.csv\"\n");
+              "type = \"table\"\nfile = \"good_table\"\n");
   const std::string file = WriteText(dir + "/s.toml", text);
   const CliResult r = Cli({"sweep", file, "--vary",
-                           "references.r/plant/output.file=good.csv,missing.csv", "--out",
+                           "references.r/plant/output.file=good_table,missing_table", "--out",
                            dir + "/out"});
   INFO(r.output);
   CHECK(r.code == 1);
   const std::string last = r.output.substr(r.output.rfind("verdicts:"));
-  CHECK(Contains(last, "1 of 2 FAILED: cli_lti point references.r/plant/output.file=missing.csv "
+  CHECK(Contains(last, "1 of 2 FAILED: cli_lti point references.r/plant/output.file=missing_table "
                        "(reference): could not run: "));
-  CHECK(Contains(last, "missing.csv"));
+  CHECK(Contains(last, "missing_table"));
   const std::string base = dir + "/out/cli_lti/sweep";
   const std::string csv = ReadText(base + "/sweep.csv");
   INFO(csv);
-  CHECK(Contains(csv, "\ngood.csv,ok,"));
-  CHECK(Contains(csv, "\nmissing.csv,error: "));
-  CHECK(fs::exists(base + "/file=good.csv/reference/signals.csv"));
+  CHECK(Contains(csv, "\ngood_table,ok,"));
+  CHECK(Contains(csv, "\nmissing_table,error: "));
+  CHECK(fs::exists(base + "/file=good_table/reference/signals.csv"));
   const json j = ReadJson(base + "/sweep.json");
   REQUIRE(j.at("points").size() == 2);
   CHECK(j.at("points")[1].at("status") == "error");
