@@ -96,8 +96,13 @@ ordered_json StudyJson(const Study& study, const StudyOptions& opt, const StudyR
   j["overrides"] = opt.overrides;
   j["channels"] = {
       {"reference", study.reference}, {"output", study.output}, {"measurement", study.measurement}};
-  j["units"] = {{"overshoot", "%"},   {"settling_time", "s"}, {"e_ss", unit},
-                {"iae", unit + "*s"}, {"peak_to_peak", unit}, {"swing", unit},
+  // The run metrics' units follow the one rule of summary.json (MetricUnit).
+  j["units"] = {{"overshoot", MetricUnit("overshoot", unit)},
+                {"settling_time", MetricUnit("settling_time", unit)},
+                {"e_ss", unit},
+                {"iae", MetricUnit("iae", unit)},
+                {"peak_to_peak", unit},
+                {"swing", unit},
                 {"band", unit}};
   j["display_scale"] = study.display_scale;
   j["settling_threshold"] = study.settling_threshold;
