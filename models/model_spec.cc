@@ -450,6 +450,13 @@ void ModelSpec::Validate() const {
             for (const std::string& c : e.channels) {
               check_channel(c, "w", nullptr, fmt::format("endpoint force on body {}", e.body));
             }
+          } else if constexpr (std::is_same_v<T, PointCoupling> || std::is_same_v<T, HandModel>) {
+            // Validated where they are implemented (models/forces.cc).
+            if (e.body < 0 || e.body >= n) {
+              throw ConfigError(fmt::format("model '{}': {} '{}' on body {}", name,
+                                            std::is_same_v<T, HandModel> ? "hand" : "coupling",
+                                            e.name, e.body));
+            }
           } else {
             check_joint(e.joint, "force element");
           }

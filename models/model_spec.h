@@ -190,9 +190,52 @@ struct JointEffortInput {
   std::string disturbance;  ///< Channel name, e.g. "w/load/torque".
 };
 
+
+/// A spring-damper between a body point and a world point that a disturbance moves along a
+/// fixed axis: a velocity-source user holding a tool tip through a stiff grip. The world point
+/// is p_u = anchor + axis * w (w the disturbance, m; its exact rate w_rate gives the point's
+/// velocity), the force on the body point F = k (p_u - p) + c (v_u - v_p) (world, N, all three
+/// components), mapped to joint efforts by the transposed point Jacobian. Truth channels (with
+/// a non-empty name): x/<name>/force_x, _y, _z (N, on the body point) and x/<name>/power
+/// (W, F . v_p: the power the user puts into the device at its port).
+struct PointCoupling {
+  std::string name = "user";
+  int body = 0;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   ///< m, in the body frame.
+  Eigen::Vector3d anchor = Eigen::Vector3d::Zero();  ///< m, world: p_u at w = 0.
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();   ///< Unit, world: direction of w.
+  std::string disturbance = "w/user/displacement";   ///< m.
+  double stiffness = 0;  ///< N/m, > 0.
+  double damping = 0;    ///< N*s/m, >= 0.
+};
+
+/// A simulated hand: a point mass m_h (position x_h, velocity v_h, world) held on a body point
+/// by a spring-damper (the finger pad) and pushed toward a target by the arm's muscles,
+///   m_h dv_h/dt = k_d (target - x_h) - c_d v_h - F,
+///   F = k_c (x_h - p) + c_c (v_h - v_p)   (the force on the body point, world, N),
+/// integrated in shared code over each physics step (semi-implicit Euler, the body point held);
+/// the target is `target` plus, optionally, `target_disturbance` (m) along `target_axis`. At
+/// Reset the hand sits on the point at rest (x_h = p, v_h = 0). Gravity does not act on it (the
+/// user carries the hand's weight). Truth channels: x/<name>/force_x, _y, _z (N, on the body
+/// point), x/<name>/power (W, F . v_p), x/<name>/x, _y, _z (m, hand position).
+struct HandModel {
+  std::string name = "hand";
+  int body = 0;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   ///< m, in the body frame.
+  double mass = 0.1;                ///< kg, m_h > 0.
+  double contact_stiffness = 1000;  ///< N/m, k_c > 0 (finger pad on the tip).
+  double contact_damping = 5;       ///< N*s/m, c_c >= 0.
+  double drive_stiffness = 100;     ///< N/m, k_d >= 0 (arm muscles toward the target).
+  double drive_damping = 5;         ///< N*s/m, c_d >= 0.
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();  ///< m, world.
+  std::string target_disturbance;   ///< "" = fixed target; else a w/... channel (m).
+  Eigen::Vector3d target_axis = Eigen::Vector3d::UnitX();  ///< Unit, world.
+};
+
 using ForceElement =
     std::variant<ViscousFriction, CoulombFriction, LuGreFriction, JointSpringDamper,
-                 JointCoupling, DrivenSpring, EndpointForce, JointEffortInput, JointTravelStop>;
+                 JointCoupling, DrivenSpring, EndpointForce, JointEffortInput, JointTravelStop,
+                 PointCoupling, HandModel>;
 
 // ---- Actuators (state and integration: models/actuators.h) ----
 
@@ -238,10 +281,21 @@ struct HydraulicValve {
   double max_substep = 1e-5;
 };
 
+
+/// A motor driven by a current-command (transconductance) amplifier through a transmission of
+/// ratio `gear` (a capstan cable drive): the command is the joint effort wanted (N*m or N,
+/// quantity "torque"/"force"); the amplifier sets the motor current
+///   i = clamp(u / (K_t gear), -current_limit, current_limit)   (A)
+/// instantly, and the joint effort is K_t gear i. Truth: x/<joint>/current (A).
+struct CurrentAmplifier {
+  double torque_constant = 0.0234;  ///< N*m/A, K_t > 0.
+  double current_limit = std::numeric_limits<double>::infinity();  ///< A, > 0.
+};
+
 /// The actuator types; each is a peer behind models/actuators.h's Actuator interface and
 /// decides its command's unit (an effort source: N*m or N; a DC motor: V; a hydraulic valve:
 /// "-" or, with its force loop, N).
-using ActuatorType = std::variant<EffortSource, DcMotor, HydraulicValve>;
+using ActuatorType = std::variant<EffortSource, DcMotor, HydraulicValve, CurrentAmplifier>;
 
 /// A joint actuator driven by one command channel.
 struct ActuatorSpec {
@@ -359,9 +413,37 @@ struct ActuatorTruthSensorSpec {
   double noise_std = 0;         ///< In the source's unit.
 };
 
+
+/// What an encoder-kinematics sensor reports.
+/// - kPointPosition: axis . p, the world coordinate (m) of a body point along `axis`.
+///   Quantity by axis: "x", "y", "z" for the world axes.
+/// - kPointJacobian: axis . dp/dq_joint, one entry (m/rad or m/m) of the point's Jacobian
+///   with respect to the independent joint `joint` (through the loop closures: the dependent
+///   joints follow). tau = J^T F maps a world force F at the point onto the independent joints.
+/// - kGravityTorque: dV/dq_joint, the effort (N*m or N) the independent joint `joint` must
+///   give to hold the model against gravity (gravity compensation feeds it forward).
+enum class EncoderKinematicsQuantity { kPointPosition, kPointJacobian, kGravityTorque };
+
+/// A reading computed in shared code from the encoders, as a device driver computes it: the
+/// spec's kinematics at the encoder configuration q_e, where each independent joint sits at the
+/// reading of its kPosition JointSensorSpec (quantised by its counts and gear; exact if it has
+/// none) and the dependent joints are moved with them through the closures to first order,
+/// q_e,dep = q_dep + S (q_e,ind - q_ind), S = dq_dep/dq_ind. Noise-free but for `noise_std`.
+/// The truth channel, if any, is the same reading at the true configuration.
+struct EncoderKinematicsSpec {
+  std::string channel;  ///< y/tip/x, y/tip/jacobian_x_joint1, y/joint2/gravity_torque, or "".
+  std::string truth;    ///< x/... or "".
+  EncoderKinematicsQuantity quantity = EncoderKinematicsQuantity::kPointPosition;
+  int body = 0;                                      ///< Point quantities: the body.
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   ///< m, in the body frame.
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();   ///< Unit, world.
+  int joint = 0;         ///< kPointJacobian, kGravityTorque: an independent joint.
+  double noise_std = 0;  ///< In the channel unit.
+};
+
 using SensorSpec = std::variant<JointSensorSpec, AccelerometerSpec, PointVelocitySpec,
                                 PointDisplacementSpec, DeflectionSensorSpec,
-                                ActuatorTruthSensorSpec>;
+                                ActuatorTruthSensorSpec, EncoderKinematicsSpec>;
 
 // ---- Visuals (renderer only) ----
 
