@@ -1,0 +1,7 @@
+# The closed-form PHANToM 1.5 dynamics of models/haptic_arm/haptic_arm_dynamics.* (Cavusoglu,
+# Feygin, Tendick 2002): M, C, N, the tip kinematics and Jacobian. The source is compiled in
+# directly and only Eigen is linked: the closed form depends on nothing else of the bench.
+lb_add_test(haptic_arm_dynamics_test
+            SOURCES haptic_arm_dynamics_test.cc
+                    ${LB_ROOT}/models/haptic_arm/haptic_arm_dynamics.cc
+            LIBS Eigen3::Eigen)
