@@ -10,12 +10,12 @@ std::vector<EngineEntry> EngineRegistry() {
   return {
       {"bullet",
        "Bullet btMultiBody, Featherstone reduced coordinates (float64), semi-implicit Euler",
-       /*joint_armature=*/false,
+       /*joint_armature=*/true,
        [](const ModelSpec& spec, const EngineOptions& o, double h) {
          return MakeBulletPlant(spec, o.bullet, h);
        }},
       {"ode", "ODE dWorldStep, maximal coordinates with joint constraints (double), semi-implicit Euler",
-       /*joint_armature=*/false,
+       /*joint_armature=*/true,
        [](const ModelSpec& spec, const EngineOptions& o, double h) {
          return MakeOdePlant(spec, o.ode, h);
        }},

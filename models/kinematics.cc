@@ -219,6 +219,8 @@ double KineticEnergy(const ModelSpec& spec, const Eigen::VectorXd& q, const Eige
     // w' R I R' w = (R' w)' I (R' w): the angular velocity in the body frame.
     const Eigen::Vector3d w_body = m.pose.orientation.conjugate() * m.angular_velocity;
     energy += 0.5 * body.mass * v_com.squaredNorm() + 0.5 * w_body.dot(body.inertia * w_body);
+    // The joint's armature (reflected rotor inertia J on its own coordinate): 1/2 J v^2.
+    energy += 0.5 * spec.joints[b].armature * v[b] * v[b];
   }
   return energy;
 }

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "bench/core/error.h"
+#include "models/engines.h"
 #include "models/kinematics.h"
 #include "models/model_spec.h"
 #include "models/plant.h"
@@ -335,7 +336,8 @@ std::unique_ptr<Plant> MakeBulletPlant(const ModelSpec& spec, const BulletOption
         options.closure_erp));
   }
   RequireAssembledClosures(spec, "Bullet");
-  return std::make_unique<BulletPlant>(spec, options, step);
+  // Joint armature: folded exactly into the body inertias, or refused (models/engines.h).
+  return std::make_unique<BulletPlant>(ArmatureFoldedSpec(spec, "bullet"), options, step);
 }
 
 }  // namespace lb

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "bench/core/error.h"
+#include "models/engines.h"
 #include "models/kinematics.h"
 #include "models/model_spec.h"
 #include "models/plant.h"
@@ -417,7 +418,8 @@ std::unique_ptr<Plant> MakeOdePlant(const ModelSpec& spec, const OdeOptions& opt
         "ODE: the library's precision does not match the headers' dReal (rebuild against the "
         "installed libode-dev)");
   }
-  return std::make_unique<OdePlant>(spec, options, step);
+  // Joint armature: folded exactly into the body inertias, or refused (models/engines.h).
+  return std::make_unique<OdePlant>(ArmatureFoldedSpec(spec, "ode"), options, step);
 }
 
 }  // namespace lb
