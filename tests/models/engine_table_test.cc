@@ -25,31 +25,36 @@ TEST_CASE("engine table: bullet and ode, each building a plant", "[engines][regi
                                               Catch::Contains("reference"));
 }
 
-TEST_CASE("engine table: a joint armature the engine cannot model is refused, naming it",
+TEST_CASE("engine table: a joint armature the engine cannot fold exactly is refused, naming it",
           "[engines][registry]") {
   ModelSpec spec = testing::SliderArm();
-  spec.joints[1].armature = 0.3;
+  spec.joints[1].armature = 0.3;  // The hinge rides a prismatic joint: folded exactly.
   for (const EngineEntry& e : EngineRegistry()) {
     INFO(e.name);
-    REQUIRE_FALSE(e.joint_armature);
-    CHECK_THROWS_WITH(MakePlant(e.name, spec, EngineOptions{}, 1e-3),
-                      Catch::Contains("'hinge'") && Catch::Contains("armature") &&
+    REQUIRE(e.joint_armature);
+    CHECK_NOTHROW(MakePlant(e.name, spec, EngineOptions{}, 1e-3));
+    ModelSpec prismatic = spec;
+    prismatic.joints[0].armature = 0.3;
+    CHECK_THROWS_WITH(MakePlant(e.name, prismatic, EngineOptions{}, 1e-3),
+                      Catch::Contains("'slide'") && Catch::Contains("armature") &&
                           Catch::Contains(e.name) && Catch::Contains("reference"));
   }
-  // The SCARA's reflected rotor inertia becomes that armature: the engines refuse it, the
-  // closed-form reference models it.
+  // The SCARA's reflected rotor inertia becomes that armature: joint1's folds exactly, joint2's
+  // axis is parallel to joint1's, so the engines refuse it; the closed-form reference models
+  // both.
   const ModelEntry scara = FindModel("scara");
-  const toml::table given = toml::parse("rotor_inertia1 = 1e-4");
-  const toml::table params = scara.expand(&given, "model.params", "test");
   ModelBuild b;
   b.step = 1e-3;
   b.engine = "bullet";
-  CHECK_THROWS_WITH(MakeModel(scara, params, b), Catch::Contains("joint1") &&
+  const toml::table given1 = toml::parse("rotor_inertia1 = 1e-4");
+  CHECK_NOTHROW(MakeModel(scara, scara.expand(&given1, "model.params", "test"), b));
+  const toml::table given2 = toml::parse("rotor_inertia2 = 1e-4");
+  const toml::table params = scara.expand(&given2, "model.params", "test");
+  CHECK_THROWS_WITH(MakeModel(scara, params, b), Catch::Contains("joint2") &&
                                                     Catch::Contains("armature") &&
                                                     Catch::Contains("reference"));
   b.engine = "reference";
   CHECK_NOTHROW(MakeModel(scara, params, b));
-  CHECK(ModelSpecOf(scara, params)->joints[0].armature == Approx(100.0 * 100.0 * 1e-4));
 }
 
 TEST_CASE("registry: every multibody model runs on every engine and its reference; lti on its "
