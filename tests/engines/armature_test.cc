@@ -71,9 +71,8 @@ TEMPLATE_TEST_CASE("armature: one step of a pendulum accelerates at tau / (I + J
   const std::vector<Case> cases = {
       // A thin rotor: the folded tensor diag(0.05 + 1e-4, 1e-4, 1e-6) breaks the triangle
       // inequality (0.0501 > 1e-4 + 1e-6); both engines must still take it.
-      {"axis x, thin body",
-       ArmaturePendulum(Eigen::Vector3d::UnitX(), Eigen::Vector3d(1e-4, 1e-4, 1e-6).asDiagonal(),
-                        0.05)},
+      {"axis x, thin body", ArmaturePendulum(Eigen::Vector3d::UnitX(),
+                                             Eigen::Vector3d(1e-4, 1e-4, 1e-6).asDiagonal(), 0.05)},
       // A skew axis and a non-diagonal inertia: the folded tensor has new principal axes.
       {"skew axis, full inertia",
        ArmaturePendulum(Eigen::Vector3d(1, 2, 0.5).normalized(),
@@ -94,9 +93,9 @@ TEMPLATE_TEST_CASE("armature: one step of a pendulum accelerates at tau / (I + J
     plant->GetState(q, v);
     const double expected = tau / (AxisInertia(c.spec) + c.spec.joints[0].armature);
     const double without = tau / AxisInertia(c.spec);
-    INFO(TestType::kName << " " << c.what << ": alpha = " << v[0] / h << " rad/s^2, tau/(I+J) = "
-                         << expected << ", tau/I = " << without << ", relative error "
-                         << (v[0] / h - expected) / expected);
+    INFO(TestType::kName << " " << c.what << ": alpha = " << v[0] / h
+                         << " rad/s^2, tau/(I+J) = " << expected << ", tau/I = " << without
+                         << ", relative error " << (v[0] / h - expected) / expected);
     CHECK(std::abs(v[0] / h - expected) < 1e-9 * expected);
   }
 }
@@ -149,9 +148,8 @@ Eigen::VectorXd InverseDynamics(const ModelSpec& spec, const Eigen::VectorXd& q,
     const Eigen::Matrix3d inertia_world = r * body.inertia * r.transpose();
     const Eigen::Vector3d com = m.pose.Apply(body.com);
     const Eigen::Vector3d force = body.mass * (m.PointAcceleration(body.com) - spec.gravity);
-    const Eigen::Vector3d moment =
-        inertia_world * m.angular_acceleration +
-        m.angular_velocity.cross(inertia_world * m.angular_velocity);
+    const Eigen::Vector3d moment = inertia_world * m.angular_acceleration +
+                                   m.angular_velocity.cross(inertia_world * m.angular_velocity);
     for (int k = b; k >= 0; k = spec.joints[k].parent) {
       const Eigen::Vector3d axis = poses[k].orientation * spec.joints[k].axis;
       if (spec.joints[k].type == JointType::kRevolute) {
@@ -183,7 +181,7 @@ Eigen::VectorXd ChainTorque(double t) {
 }
 
 const Eigen::Vector2d kChainQ0(0.3, -0.4), kChainV0(1.5, -2.0);  // rad, rad/s.
-constexpr double kChainDuration = 1.0;                          // s.
+constexpr double kChainDuration = 1.0;                           // s.
 
 /// RK4 of the reference with the torque held over each engine step (as the engines see it),
 /// `substeps` RK4 steps per engine step; q at each engine step.
@@ -238,9 +236,10 @@ double ChainError(double h) {
   return MaxDifference(RunChain<Engine>(spec, h), ChainRk4(spec, h, kChainSubsteps));
 }
 
-TEST_CASE("armature: the RK4 reference of the yaw-pitch chain is converged and the armature "
-          "matters",
-          "[engines][armature]") {
+TEST_CASE(
+    "armature: the RK4 reference of the yaw-pitch chain is converged and the armature "
+    "matters",
+    "[engines][armature]") {
   const double h = 1e-3;
   const std::vector<Eigen::VectorXd> ref = ChainRk4(YawPitchSpec(true), h, kChainSubsteps);
   CHECK(MaxDifference(ref, ChainRk4(YawPitchSpec(true), h, 2 * kChainSubsteps)) < 1e-10);
@@ -292,9 +291,10 @@ double ChainEnergyError(double h, const ModelSpec& spec, const ModelSpec& energy
   return err;
 }
 
-TEMPLATE_TEST_CASE("armature: engine yaw-pitch chain conserves energy with 1/2 J v^2, first "
-                   "order",
-                   "[engines][armature]", BulletEngine, OdeEngine) {
+TEMPLATE_TEST_CASE(
+    "armature: engine yaw-pitch chain conserves energy with 1/2 J v^2, first "
+    "order",
+    "[engines][armature]", BulletEngine, OdeEngine) {
   const ModelSpec spec = YawPitchSpec(true);
   const double e2 = ChainEnergyError<TestType>(2e-3, spec, spec);
   const double e1 = ChainEnergyError<TestType>(1e-3, spec, spec);
@@ -321,12 +321,11 @@ TEMPLATE_TEST_CASE("armature: an armature the fold cannot realise exactly is ref
     INFO(TestType::kName << " " << joint);
     CHECK_THROWS_AS(TestType::Make(spec, 1e-3), ConfigError);
     CHECK_THROWS_WITH(TestType::Make(spec, 1e-3),
-                         Catch::Matchers::Contains("model '" + spec.name + "'") &&
-                             Catch::Matchers::Contains("joint '" + joint + "'") &&
-                             Catch::Matchers::Contains("armature") &&
-                             Catch::Matchers::Contains(why) &&
-                             Catch::Matchers::Contains(TestType::kName) &&
-                             Catch::Matchers::Contains("'reference'"));
+                      Catch::Matchers::Contains("model '" + spec.name + "'") &&
+                          Catch::Matchers::Contains("joint '" + joint + "'") &&
+                          Catch::Matchers::Contains("armature") && Catch::Matchers::Contains(why) &&
+                          Catch::Matchers::Contains(TestType::kName) &&
+                          Catch::Matchers::Contains("'reference'"));
   };
 
   // Parallel axes (a SCARA): the second link's yaw rate is v1 + v2, not v2.
@@ -409,10 +408,8 @@ TEST_CASE("armature: the fold adds J a a' to the body inertia and leaves the spe
   const ModelSpec spec = YawPitchSpec(true);
   const ModelSpec folded = ArmatureFoldedSpec(spec, "bullet");
   const Eigen::Vector3d x = Eigen::Vector3d::UnitX(), z = Eigen::Vector3d::UnitZ();
-  CHECK((folded.bodies[0].inertia - spec.bodies[0].inertia - 0.4 * z * z.transpose()).norm() ==
-        0);
-  CHECK((folded.bodies[1].inertia - spec.bodies[1].inertia - 0.08 * x * x.transpose()).norm() ==
-        0);
+  CHECK((folded.bodies[0].inertia - spec.bodies[0].inertia - 0.4 * z * z.transpose()).norm() == 0);
+  CHECK((folded.bodies[1].inertia - spec.bodies[1].inertia - 0.08 * x * x.transpose()).norm() == 0);
   CHECK(folded.joints[0].armature == 0);
   CHECK(folded.joints[1].armature == 0);
   CHECK(spec.joints[0].armature == 0.4);
