@@ -67,7 +67,8 @@ Eigen::Vector3d PointAcceleration(const ModelSpec& spec, const Eigen::VectorXd& 
                                   const Eigen::VectorXd& v, const Eigen::VectorXd& qdd, int body,
                                   const Eigen::Vector3d& point);
 
-/// Kinetic energy (J): sum over bodies of 1/2 m |v_com|^2 + 1/2 w' I_world w, i.e. 1/2 v' M(q) v.
+/// Kinetic energy (J): sum over bodies of 1/2 m |v_com|^2 + 1/2 w' I_world w, plus
+/// 1/2 J_i v_i^2 of every joint armature, i.e. 1/2 v' M(q) v.
 /// No allocation.
 double KineticEnergy(const ModelSpec& spec, const Eigen::VectorXd& q, const Eigen::VectorXd& v);
 
