@@ -122,6 +122,19 @@ std::vector<Channel> HydraulicValveActuator::truth() const {
                " (the supply delivers |Q_L| at P_s: hydraulic power P_s |Q_L|)"}};
 }
 
+Channel CurrentAmplifierActuator::command() const {
+  return {spec_.command, EffortUnit(joint_.type), -max_effort(), max_effort(),
+          fmt::format("effort wanted at {} (a current amplifier drives the motor with "
+                      "u / (K_t gear), K_t gear = {:g} {}/A, limited to +-{:g} A)",
+                      joint_.name, torque_per_amp_, EffortUnit(joint_.type), current_limit_)};
+}
+
+std::vector<Channel> CurrentAmplifierActuator::truth() const {
+  return {EffortTruth(joint_),
+          {"x/" + joint_.name + "/current", "A", -current_limit_, current_limit_,
+           "motor current set by the current amplifier at " + joint_.name}};
+}
+
 ActuatorState MakeActuator(const ModelSpec& spec, const ActuatorSpec& actuator, double h) {
   if (actuator.joint < 0 || actuator.joint >= spec.num_joints()) {
     throw ConfigError(fmt::format("model '{}': actuator {} refers to joint {} (model has {})",
@@ -138,6 +151,15 @@ ActuatorState MakeActuator(const ModelSpec& spec, const ActuatorSpec& actuator, 
           return DcMotorActuator(joint, actuator, type, h);
         } else if constexpr (std::is_same_v<T, HydraulicValve>) {
           return HydraulicValveActuator(joint, actuator, type, h);
+        } else if constexpr (std::is_same_v<T, CurrentAmplifier>) {
+          if (!(type.torque_constant > 0) || !std::isfinite(type.torque_constant) ||
+              !(type.current_limit > 0)) {
+            throw ConfigError(fmt::format(
+                "model '{}': actuator {}: current amplifier needs torque_constant > 0 (N*m/A, "
+                "finite) and current_limit > 0 (A), got {:g} and {:g}",
+                spec.name, actuator.command, type.torque_constant, type.current_limit));
+          }
+          return CurrentAmplifierActuator(joint, actuator, type);
         } else {
           return EffortSourceActuator(joint, actuator);
         }

@@ -160,9 +160,45 @@ class HydraulicValveActuator {
   bool started_ = false;  // false until the first step after Reset or SetState
 };
 
+/// A motor on a current-command (transconductance) amplifier through the transmission `gear`
+/// (CurrentAmplifier in models/model_spec.h): the command is the joint effort wanted u (N*m or
+/// N); the amplifier sets the current at once, i = clamp(u / (K_t gear), +-current_limit)
+/// (A), further limited so that |K_t gear i| <= effort_limit, and the effort is K_t gear i.
+/// Stateless (the amplifier's bandwidth is taken as infinite). Truth: effort, current (A).
+class CurrentAmplifierActuator {
+ public:
+  CurrentAmplifierActuator(const JointSpec& joint, const ActuatorSpec& spec,
+                           const CurrentAmplifier& amplifier)
+      : joint_(joint),
+        spec_(spec),
+        torque_per_amp_(amplifier.torque_constant * spec.gear),
+        current_limit_(std::min(amplifier.current_limit, spec.effort_limit / torque_per_amp_)) {}
+  Channel command() const;
+  std::vector<Channel> truth() const;
+  void Reset() { current_ = effort_ = 0; }
+  double Step(double command, double /*q*/, double /*v*/) {
+    current_ = std::clamp(command / torque_per_amp_, -current_limit_, current_limit_);
+    effort_ = torque_per_amp_ * current_;
+    return effort_;
+  }
+  void GetTruth(double* x) const {
+    x[0] = effort_;
+    x[1] = current_;
+  }
+  /// The largest |effort| it gives (N*m or N): K_t gear times the effective current limit.
+  double max_effort() const { return torque_per_amp_ * current_limit_; }
+
+ private:
+  JointSpec joint_;
+  ActuatorSpec spec_;
+  double torque_per_amp_;  // K_t gear: joint effort per ampere
+  double current_limit_;   // A: the amplifier's, or the effort limit's if lower
+  double current_ = 0, effort_ = 0;
+};
+
 /// One actuator of any type.
-using ActuatorState =
-    std::variant<EffortSourceActuator, DcMotorActuator, HydraulicValveActuator>;
+using ActuatorState = std::variant<EffortSourceActuator, DcMotorActuator, HydraulicValveActuator,
+                                   CurrentAmplifierActuator>;
 
 /// The actuator of `actuator` (of `spec`) for the physics step h (s). Throws ConfigError.
 ActuatorState MakeActuator(const ModelSpec& spec, const ActuatorSpec& actuator, double h);

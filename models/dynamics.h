@@ -28,6 +28,8 @@
 
 namespace lb {
 
+class ForceElements;
+
 class Dynamics {
  public:
   virtual ~Dynamics() = default;
@@ -62,6 +64,10 @@ class Dynamics {
   virtual void GetActuatorTruth(Eigen::Ref<Eigen::VectorXd> x) const = 0;
   /// World poses of every body frame (one per spec body, preallocated by the caller).
   virtual void GetBodyPoses(std::vector<Pose>* poses) const = 0;
+  /// The shared force elements (models/forces.h) this realisation steps, whose internal
+  /// states (a simulated hand's position and velocity) the model's force truth channels read;
+  /// null if it runs no shared force elements. A model with a HandModel needs them.
+  virtual const ForceElements* force_elements() const { return nullptr; }
 };
 
 }  // namespace lb

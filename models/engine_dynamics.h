@@ -40,6 +40,7 @@ class EngineDynamics final : public Dynamics {
   Plant& plant() { return *plant_; }
   /// The force elements (energy checks read their potential energy).
   const ForceElements& forces() const { return forces_; }
+  const ForceElements* force_elements() const override { return &forces_; }
 
  private:
   std::unique_ptr<Plant> plant_;

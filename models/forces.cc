@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 
+#include <fmt/format.h>
+
+#include "bench/core/error.h"
 #include "models/kinematics.h"
 
 namespace lb {
@@ -20,6 +23,10 @@ void ForEachDisturbance(const ModelSpec& spec, const ForceElement& element, F&& 
     fn(e->disturbance, EffortUnit(spec.joints[e->joint].type));
   } else if (const auto* p = std::get_if<EndpointForce>(&element)) {
     for (const std::string& c : p->channels) fn(c, "N");
+  } else if (const auto* c = std::get_if<PointCoupling>(&element)) {
+    fn(c->disturbance, "m");
+  } else if (const auto* hand = std::get_if<HandModel>(&element)) {
+    if (!hand->target_disturbance.empty()) fn(hand->target_disturbance, "m");
   }
 }
 
@@ -55,6 +62,31 @@ SignalLayout ForceDisturbanceLayout(const ModelSpec& spec) {
   return layout;
 }
 
+SignalLayout ForceTruthLayout(const ModelSpec& spec) {
+  SignalLayout layout;
+  for (const ForceElement& f : spec.forces) {
+    const auto* c = std::get_if<PointCoupling>(&f);
+    const auto* hand = std::get_if<HandModel>(&f);
+    if ((c == nullptr || c->name.empty()) && hand == nullptr) continue;
+    const std::string& name = c != nullptr ? c->name : hand->name;
+    const std::string what = c != nullptr ? "point coupling " + name : "hand " + name;
+    for (const char* axis : {"x", "y", "z"}) {
+      layout.Add({"x/" + name + "/force_" + axis, "N", -kInf, kInf,
+                  fmt::format("world {} force of the {} on its body point", axis, what)});
+    }
+    layout.Add({"x/" + name + "/power", "W", -kInf, kInf,
+                fmt::format("power F . v_p the {} puts into the body at its point (> 0 = into "
+                            "the device)",
+                            what)});
+    if (hand == nullptr) continue;
+    for (const char* axis : {"x", "y", "z"}) {
+      layout.Add({"x/" + name + "/" + axis, "m", -kInf, kInf,
+                  fmt::format("world {} of the hand mass of {}", axis, name)});
+    }
+  }
+  return layout;
+}
+
 ForceElements::ForceElements(const ModelSpec& spec, const SignalLayout& disturbances, double h)
     : h_(h) {
   spec_.name = spec.name;
@@ -74,13 +106,84 @@ ForceElements::ForceElements(const ModelSpec& spec, const SignalLayout& disturba
         b.state = static_cast<int>(state_.size());
         state_.push_back(0.0);
       }
+      if (const auto* hand = std::get_if<HandModel>(&f)) {
+        // Semi-implicit Euler of the hand with the point held: stable iff
+        // h^2 k / m + 2 h c / m < 4 (the Jury conditions of its 2x2 step matrix).
+        const double stiffness = hand->contact_stiffness + hand->drive_stiffness;
+        const double damping = hand->contact_damping + hand->drive_damping;
+        const double bound = (h * h * stiffness + 2 * h * damping) / hand->mass;
+        if (!(bound < 4)) {
+          throw ConfigError(fmt::format(
+              "model '{}': hand '{}': its integration is unstable at the physics step {:g} s: "
+              "h^2 (k_c + k_d) / m_h + 2 h (c_c + c_d) / m_h = {:g} must be < 4 (a heavier "
+              "hand, a softer or less damped pad, or a shorter step)",
+              spec.name, hand->name, h, bound));
+        }
+        b.state = static_cast<int>(hands_.size());
+        hands_.emplace_back();
+      }
       elements_.push_back(std::move(b));
     }
   }
   poses_.resize(spec_.bodies.size());
 }
 
-void ForceElements::Reset() { std::fill(state_.begin(), state_.end(), 0.0); }
+void ForceElements::Reset() {
+  std::fill(state_.begin(), state_.end(), 0.0);
+  for (HandState& hand : hands_) hand = HandState{};
+}
+
+void ForceElements::PointMotion(const Eigen::VectorXd& q, const Eigen::VectorXd& v, int body,
+                                const Eigen::Vector3d& point, Eigen::Vector3d* p,
+                                Eigen::Vector3d* v_p) const {
+  ForwardKinematicsInto(spec_, q, &poses_);
+  *p = poses_[body].Apply(point);
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  for (int i = body; i >= 0; i = spec_.joints[i].parent) {
+    const JointSpec& j = spec_.joints[i];
+    const Pose parent = j.parent < 0 ? Pose{} : poses_[j.parent];
+    const Pose frame = parent * j.origin;
+    const Eigen::Vector3d axis = frame.orientation * j.axis;
+    velocity += (j.type == JointType::kRevolute ? axis.cross(*p - frame.position) : axis) * v[i];
+  }
+  *v_p = velocity;
+}
+
+void ForceElements::AddPointForce(int body, const Eigen::Vector3d& p,
+                                  const Eigen::Vector3d& force, Eigen::VectorXd* tau) const {
+  for (int i = body; i >= 0; i = spec_.joints[i].parent) {
+    const JointSpec& j = spec_.joints[i];
+    const Pose parent = j.parent < 0 ? Pose{} : poses_[j.parent];
+    const Pose frame = parent * j.origin;
+    const Eigen::Vector3d axis = frame.orientation * j.axis;
+    (*tau)[i] += j.type == JointType::kRevolute ? axis.cross(p - frame.position).dot(force)
+                                                : axis.dot(force);
+  }
+}
+
+Eigen::Vector3d ForceElements::HandTarget(const HandModel& hand, const Bound& b,
+                                          const Eigen::Ref<const Eigen::VectorXd>& w) {
+  return b.w[0] < 0 ? hand.target : Eigen::Vector3d(hand.target + hand.target_axis * w[b.w[0]]);
+}
+
+namespace {
+
+/// The force of a point coupling on its body point p moving at v_p (world, N).
+Eigen::Vector3d CouplingForce(const PointCoupling& c, const Eigen::Vector3d& p,
+                              const Eigen::Vector3d& v_p, double w, double w_rate) {
+  const Eigen::Vector3d p_u = c.anchor + c.axis * w;
+  const Eigen::Vector3d v_u = c.axis * w_rate;
+  return c.stiffness * (p_u - p) + c.damping * (v_u - v_p);
+}
+
+/// The force of a hand at (x_h, v_h) on its body point p moving at v_p (world, N).
+Eigen::Vector3d HandForce(const HandModel& hand, const Eigen::Vector3d& x_h,
+                          const Eigen::Vector3d& v_h, const Eigen::Vector3d& p,
+                          const Eigen::Vector3d& v_p) {
+  return hand.contact_stiffness * (x_h - p) + hand.contact_damping * (v_h - v_p);
+}
+
+}  // namespace
 
 void ForceElements::Add(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
                         const Eigen::Ref<const Eigen::VectorXd>& w,
@@ -144,15 +247,26 @@ void ForceElements::Add(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
             ForwardKinematicsInto(spec_, q, &poses_);
             const Eigen::Vector3d p = poses_[e.body].Apply(e.point);
             const Eigen::Vector3d force(w[b.w[0]], w[b.w[1]], w[b.w[2]]);
-            for (int i = e.body; i >= 0; i = spec_.joints[i].parent) {
-              const JointSpec& j = spec_.joints[i];
-              const Pose parent = j.parent < 0 ? Pose{} : poses_[j.parent];
-              const Pose frame = parent * j.origin;
-              const Eigen::Vector3d axis = frame.orientation * j.axis;
-              t[i] += j.type == JointType::kRevolute
-                          ? axis.cross(p - frame.position).dot(force)
-                          : axis.dot(force);
+            AddPointForce(e.body, p, force, tau);
+          } else if constexpr (std::is_same_v<T, PointCoupling>) {
+            Eigen::Vector3d p, v_p;
+            PointMotion(q, v, e.body, e.point, &p, &v_p);
+            AddPointForce(e.body, p, CouplingForce(e, p, v_p, w[b.w[0]], w_rate[b.w[0]]), tau);
+          } else if constexpr (std::is_same_v<T, HandModel>) {
+            Eigen::Vector3d p, v_p;
+            PointMotion(q, v, e.body, e.point, &p, &v_p);
+            HandState& hand = hands_[b.state];
+            if (!hand.placed) {
+              hand.position = p;
+              hand.velocity.setZero();
+              hand.placed = true;
             }
+            const Eigen::Vector3d force = HandForce(e, hand.position, hand.velocity, p, v_p);
+            const Eigen::Vector3d drive = e.drive_stiffness * (HandTarget(e, b, w) - hand.position) -
+                                          e.drive_damping * hand.velocity;
+            hand.velocity += h / e.mass * (drive - force);
+            hand.position += h * hand.velocity;
+            AddPointForce(e.body, p, force, tau);
           }
         },
         b.element);
@@ -178,9 +292,64 @@ double ForceElements::PotentialEnergy(const Eigen::VectorXd& q,
                        : qj < stop->lower ? qj - stop->lower
                                           : 0.0;
       energy += 0.5 * stop->stiffness * x * x;
+    } else if (const auto* c = std::get_if<PointCoupling>(&b.element)) {
+      ForwardKinematicsInto(spec_, q, &poses_);
+      const Eigen::Vector3d p = poses_[c->body].Apply(c->point);
+      energy += 0.5 * c->stiffness * (c->anchor + c->axis * w[b.w[0]] - p).squaredNorm();
+    } else if (const auto* hand = std::get_if<HandModel>(&b.element)) {
+      ForwardKinematicsInto(spec_, q, &poses_);
+      const Eigen::Vector3d p = poses_[hand->body].Apply(hand->point);
+      const HandState& s = hands_[b.state];
+      const Eigen::Vector3d x_h = s.placed ? s.position : p;
+      energy += 0.5 * hand->contact_stiffness * (x_h - p).squaredNorm() +
+                0.5 * hand->drive_stiffness * (HandTarget(*hand, b, w) - x_h).squaredNorm();
     }
   }
   return energy;
+}
+
+double ForceElements::HandKineticEnergy() const {
+  double energy = 0;
+  for (const Bound& b : elements_) {
+    if (const auto* hand = std::get_if<HandModel>(&b.element)) {
+      const HandState& s = hands_[b.state];
+      if (s.placed) energy += 0.5 * hand->mass * s.velocity.squaredNorm();
+    }
+  }
+  return energy;
+}
+
+void ForceElements::Truth(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                          const Eigen::Ref<const Eigen::VectorXd>& w,
+                          const Eigen::Ref<const Eigen::VectorXd>& w_rate,
+                          Eigen::Ref<Eigen::VectorXd> x) const {
+  // elements_ keeps the spec order but for Coulomb friction (moved last), which has no truth:
+  // the order of ForceTruthLayout.
+  Eigen::Index k = 0;
+  auto put = [&](const Eigen::Vector3d& force, const Eigen::Vector3d& v_p) {
+    x[k++] = force.x();
+    x[k++] = force.y();
+    x[k++] = force.z();
+    x[k++] = force.dot(v_p);
+  };
+  for (const Bound& b : elements_) {
+    if (const auto* c = std::get_if<PointCoupling>(&b.element)) {
+      if (c->name.empty()) continue;
+      Eigen::Vector3d p, v_p;
+      PointMotion(q, v, c->body, c->point, &p, &v_p);
+      put(CouplingForce(*c, p, v_p, w[b.w[0]], w_rate[b.w[0]]), v_p);
+    } else if (const auto* hand = std::get_if<HandModel>(&b.element)) {
+      Eigen::Vector3d p, v_p;
+      PointMotion(q, v, hand->body, hand->point, &p, &v_p);
+      const HandState& s = hands_[b.state];
+      const Eigen::Vector3d x_h = s.placed ? s.position : p;
+      const Eigen::Vector3d v_h = s.placed ? s.velocity : Eigen::Vector3d::Zero();
+      put(HandForce(*hand, x_h, v_h, p, v_p), v_p);
+      x[k++] = x_h.x();
+      x[k++] = x_h.y();
+      x[k++] = x_h.z();
+    }
+  }
 }
 
 }  // namespace lb

@@ -59,6 +59,19 @@ MultibodyModel::MultibodyModel(ModelSpec spec, std::unique_ptr<Dynamics> dynamic
                             "normal force, preload included; < 0 = pulling)",
                             d->unilateral ? "unilateral " : "", d->name, j.name)});
   }
+  const SignalLayout force_truth = ForceTruthLayout(spec_);
+  force_truth_ = force_truth.size();
+  for (const Channel& c : force_truth.channels()) truth_.Add(c);
+  if (force_truth_ > 0 && dynamics_->force_elements() == nullptr) {
+    own_forces_ = std::make_unique<ForceElements>(spec_, disturbances_, dynamics_->step());
+    if (own_forces_->has_hands()) {
+      throw ConfigError(fmt::format(
+          "model '{}': the realisation '{}' does not run the shared force elements, so it has "
+          "no state for the simulated hand (HandModel); run the hand on a realisation that does "
+          "(the engines' EngineDynamics)",
+          spec_.name, dynamics_->Describe()));
+    }
+  }
   w_.setZero(disturbances_.size());
   w_rate_.setZero(disturbances_.size());
   actuator_x_.setZero(actuator_truth_);
@@ -127,6 +140,12 @@ void MultibodyModel::GetTruth(Eigen::Ref<Eigen::VectorXd> x) const {
   for (size_t i = 0; i < loads_.size(); ++i) {
     const DrivenSpring& d = loads_[i];
     x[k++] = DrivenSpringEffort(d, q_[d.joint], v_[d.joint], w_[load_w_[i]], w_rate_[load_w_[i]]);
+  }
+  if (force_truth_ > 0) {
+    const ForceElements* forces =
+        own_forces_ ? own_forces_.get() : dynamics_->force_elements();
+    forces->Truth(q_, v_, w_, w_rate_, x.segment(k, force_truth_));
+    k += force_truth_;
   }
 }
 

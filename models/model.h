@@ -9,6 +9,7 @@
 #include "bench/core/rng.h"
 #include "bench/core/signal.h"
 #include "models/dynamics.h"
+#include "models/forces.h"
 #include "models/model_spec.h"
 #include "models/sensors.h"
 
@@ -63,8 +64,9 @@ class Model {
 /// Spec + one realisation of its dynamics (an engine or the analytic reference, see
 /// models/dynamics.h) + the shared code every realisation shares: the channel layouts, the
 /// sensors (quantisation and seeded noise) and the truth (joint states, actuator states, body
-/// points, loop-closure gaps, then the derived sensors' truth channels in sensor order and the
-/// named driven springs' x/<name>/load). The initial state is the spec joints' `initial` and
+/// points, loop-closure gaps, then the derived sensors' truth channels in sensor order, the
+/// named driven springs' x/<name>/load and the point couplings' and hands' channels of
+/// ForceTruthLayout, read from the realisation's force elements). The initial state is the spec joints' `initial` and
 /// `initial_rate` (assembled: see AssembleClosures).
 class MultibodyModel : public Model {
  public:
@@ -104,6 +106,9 @@ class MultibodyModel : public Model {
   int actuator_truth_ = 0;  // number of actuator truth values
   std::vector<DrivenSpring> loads_;  // the named driven springs (x/<name>/load)
   std::vector<int> load_w_;          // their disturbance indices
+  int force_truth_ = 0;              // ForceTruthLayout(spec) size
+  // Stateless point couplings of a realisation without shared force elements: the model's own.
+  std::unique_ptr<ForceElements> own_forces_;
   bool reads_actuators_ = false;     // a sensor reads the actuators' truth
   bool truth_reads_acceleration_ = false;  // a derived truth channel reads qdd
   Eigen::VectorXd w_, w_rate_;       // disturbances at the current time (SetDisturbances)

@@ -168,9 +168,12 @@ void ModelSpec::Validate() const {
     check_joint(a.joint, "actuator " + a.command);
     check_channel(a.command, "u", CommandQuantity(a, joints[a.joint].type),
                   fmt::format("{} at {} joint '{}'",
-                              std::holds_alternative<DcMotor>(a.type)          ? "DC motor"
-                              : std::holds_alternative<HydraulicValve>(a.type) ? "hydraulic valve"
-                                                                               : "effort source",
+                              std::holds_alternative<DcMotor>(a.type) ? "DC motor"
+                              : std::holds_alternative<HydraulicValve>(a.type)
+                                  ? "hydraulic valve"
+                              : std::holds_alternative<CurrentAmplifier>(a.type)
+                                  ? "current amplifier"
+                                  : "effort source",
                               joints[a.joint].type == JointType::kRevolute ? "revolute"
                                                                           : "prismatic",
                               joints[a.joint].name));
@@ -223,6 +226,20 @@ void ModelSpec::Validate() const {
               "model '{}': actuator {}: hydraulic valve {} must be finite and {} 0 ({}), got {:g}",
               name, a.command, f.key, f.zero_allowed ? ">=" : ">", f.unit, f.value));
         }
+      }
+    }
+    if (const CurrentAmplifier* ca = std::get_if<CurrentAmplifier>(&a.type)) {
+      if (!(ca->torque_constant > 0) || !std::isfinite(ca->torque_constant)) {
+        throw ConfigError(fmt::format(
+            "model '{}': actuator {}: current amplifier torque_constant must be finite and > 0 "
+            "(N*m/A), got {:g}",
+            name, a.command, ca->torque_constant));
+      }
+      if (!(ca->current_limit > 0)) {
+        throw ConfigError(fmt::format(
+            "model '{}': actuator {}: current amplifier current_limit must be > 0 (A; inf = "
+            "none), got {:g}",
+            name, a.command, ca->current_limit));
       }
     }
     if (const DcMotor* m = std::get_if<DcMotor>(&a.type)) {
@@ -363,6 +380,42 @@ void ModelSpec::Validate() const {
       }
     }
   }
+  // A point coupling's or hand's element name (its truth channels x/<name>/...): without '/',
+  // not a joint's, point's, closure's or another such element's (a point coupling may have
+  // none: no truth channels).
+  auto check_point_force_name = [&](const std::string& element, const std::string& what,
+                                    bool required) {
+    if (element.empty() && !required) return;
+    if (element.empty() || element.find('/') != std::string::npos) {
+      throw ConfigError(fmt::format(
+          "model '{}': {}: name must be a non-empty element name without '/' (it names the "
+          "truth channels x/<name>/force_x, ...)",
+          name, what));
+    }
+    auto clash = [&](const std::string& other, const char* kind) {
+      if (other == element) {
+        throw ConfigError(fmt::format(
+            "model '{}': {}: the name is also a {}'s; its truth channels x/{}/... need an "
+            "element name of their own",
+            name, what, kind, element));
+      }
+    };
+    for (const JointSpec& j : joints) clash(j.name, "joint");
+    for (const PointSpec& p : points) clash(p.name, "point");
+    for (const ClosureSpec& c : closures) clash(c.name, "closure");
+    int uses = 0;
+    for (const ForceElement& other : forces) {
+      if (const auto* c = std::get_if<PointCoupling>(&other)) uses += c->name == element;
+      if (const auto* h = std::get_if<HandModel>(&other)) uses += h->name == element;
+      if (const auto* d = std::get_if<DrivenSpring>(&other)) uses += d->name == element;
+    }
+    if (uses > 1) {
+      throw ConfigError(fmt::format(
+          "model '{}': {}: {} force elements (point couplings, hands, driven springs) are "
+          "named '{}'; each needs its own name",
+          name, what, uses, element));
+    }
+  };
   for (const ForceElement& f : forces) {
     std::visit(
         [&](const auto& e) {
@@ -451,11 +504,58 @@ void ModelSpec::Validate() const {
               check_channel(c, "w", nullptr, fmt::format("endpoint force on body {}", e.body));
             }
           } else if constexpr (std::is_same_v<T, PointCoupling> || std::is_same_v<T, HandModel>) {
-            // Validated where they are implemented (models/forces.cc).
+            constexpr bool kHand = std::is_same_v<T, HandModel>;
+            const std::string what =
+                fmt::format("{} '{}'", kHand ? "hand" : "point coupling", e.name);
+            check_point_force_name(e.name, what, kHand);
             if (e.body < 0 || e.body >= n) {
-              throw ConfigError(fmt::format("model '{}': {} '{}' on body {}", name,
-                                            std::is_same_v<T, HandModel> ? "hand" : "coupling",
-                                            e.name, e.body));
+              throw ConfigError(fmt::format("model '{}': {}: body {} must be a body index in "
+                                            "[0, {}]",
+                                            name, what, e.body, n - 1));
+            }
+            if (!e.point.allFinite()) {
+              throw ConfigError(fmt::format("model '{}': {}: point must be finite (m)", name,
+                                            what));
+            }
+            auto check_unit = [&](const Eigen::Vector3d& axis, const char* key) {
+              if (!axis.allFinite() || std::abs(axis.norm() - 1) > 1e-9) {
+                throw ConfigError(fmt::format(
+                    "model '{}': {}: {} = ({:g}, {:g}, {:g}) must be a unit vector (norm {:g})",
+                    name, what, key, axis.x(), axis.y(), axis.z(), axis.norm()));
+              }
+            };
+            auto check_value = [&](double value, const char* key, bool zero_allowed,
+                                   const char* unit) {
+              if (!std::isfinite(value) || !(zero_allowed ? value >= 0 : value > 0)) {
+                throw ConfigError(fmt::format("model '{}': {}: {} must be finite and {} 0 ({}), "
+                                              "got {:g}",
+                                              name, what, key, zero_allowed ? ">=" : ">", unit,
+                                              value));
+              }
+            };
+            if constexpr (kHand) {
+              check_value(e.mass, "mass", false, "kg");
+              check_value(e.contact_stiffness, "contact_stiffness", false, "N/m");
+              check_value(e.contact_damping, "contact_damping", true, "N*s/m");
+              check_value(e.drive_stiffness, "drive_stiffness", true, "N/m");
+              check_value(e.drive_damping, "drive_damping", true, "N*s/m");
+              if (!e.target.allFinite()) {
+                throw ConfigError(
+                    fmt::format("model '{}': {}: target must be finite (m)", name, what));
+              }
+              if (!e.target_disturbance.empty()) {
+                check_channel(e.target_disturbance, "w", nullptr, what + " target_disturbance");
+                check_unit(e.target_axis, "target_axis");
+              }
+            } else {
+              if (!e.anchor.allFinite()) {
+                throw ConfigError(
+                    fmt::format("model '{}': {}: anchor must be finite (m)", name, what));
+              }
+              check_unit(e.axis, "axis");
+              check_channel(e.disturbance, "w", nullptr, what + " disturbance");
+              check_value(e.stiffness, "stiffness", false, "N/m");
+              check_value(e.damping, "damping", true, "N*s/m");
             }
           } else {
             check_joint(e.joint, "force element");
