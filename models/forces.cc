@@ -262,8 +262,9 @@ void ForceElements::Add(const Eigen::VectorXd& q, const Eigen::VectorXd& v,
               hand.placed = true;
             }
             const Eigen::Vector3d force = HandForce(e, hand.position, hand.velocity, p, v_p);
-            const Eigen::Vector3d drive = e.drive_stiffness * (HandTarget(e, b, w) - hand.position) -
-                                          e.drive_damping * hand.velocity;
+            const Eigen::Vector3d drive =
+                e.drive_stiffness * (HandTarget(e, b, w) - hand.position) -
+                e.drive_damping * hand.velocity;
             hand.velocity += h / e.mass * (drive - force);
             hand.position += h * hand.velocity;
             AddPointForce(e.body, p, force, tau);

@@ -3,7 +3,8 @@
 //   arm (closed-form kinematics), its truth F and F . v_p, its potential energy; on the
 //   engines, a slider gripped by it follows a sinusoidal anchor with the gain and phase of the
 //   linear transfer function, and the port energy closes: the integral of the truth power
-//   equals the kinetic energy gained plus the device's viscous dissipation;
+//   equals the kinetic energy gained plus the device's viscous dissipation; a realisation that
+//   does not expose shared force elements gets the same truth (a hand is refused there);
 // - a hand held on a fixed point settles where k_d (target - x_h) = k_c (x_h - p), the force
 //   on the point then k_c k_d / (k_c + k_d) (target - p); on a sprung slider the hand and the
 //   slider follow the exact linear 4-state ODE (RK4 at 1e-6 s) to first order in h; Reset puts
@@ -98,8 +99,7 @@ PointCoupling Grip(int body, const Eigen::Vector3d& point, double k, double c) {
 std::unique_ptr<MultibodyModel> OnEngine(const ModelSpec& spec, const std::string& engine,
                                          double h) {
   return std::make_unique<MultibodyModel>(
-      spec, std::make_unique<EngineDynamics>(spec, MakePlant(engine, spec, EngineOptions{}, h)),
-      1);
+      spec, std::make_unique<EngineDynamics>(spec, MakePlant(engine, spec, EngineOptions{}, h)), 1);
 }
 
 TEST_CASE("point coupling: efforts J^T F, F = k (p_u - p) + c (v_u - v_p), truth and energy",
@@ -162,9 +162,10 @@ std::complex<double> GripResponse(double mass, double k, double c, double b, dou
   return (k + c * s) / (mass * s * s + (b + c) * s + k);
 }
 
-TEST_CASE("point coupling on the engines: a gripped slider follows a moving anchor, and the "
-          "port energy balances",
-          "[forces][point_coupling][engines]") {
+TEST_CASE(
+    "point coupling on the engines: a gripped slider follows a moving anchor, and the "
+    "port energy balances",
+    "[forces][point_coupling][engines]") {
   const double mass = 0.2, k = 2000, c = 4, b = 2;  // kg, N/m, N*s/m, N*s/m
   const double amplitude = 0.01, frequency = 3;     // m, Hz
   const double omega = 2 * std::numbers::pi * frequency;
@@ -239,6 +240,71 @@ HandModel Hand(int body, const Eigen::Vector3d& point) {
   return hand;
 }
 
+/// A realisation that runs EngineDynamics inside but does not expose its force elements, as an
+/// analytic reference that integrates its couplings itself.
+class OpaqueDynamics final : public Dynamics {
+ public:
+  explicit OpaqueDynamics(std::unique_ptr<EngineDynamics> inner) : inner_(std::move(inner)) {}
+  std::string Describe() const override { return "opaque " + inner_->Describe(); }
+  double step() const override { return inner_->step(); }
+  void Reset(const Eigen::Ref<const Eigen::VectorXd>& q,
+             const Eigen::Ref<const Eigen::VectorXd>& v) override {
+    inner_->Reset(q, v);
+  }
+  void SetJointState(const Eigen::Ref<const Eigen::VectorXd>& q,
+                     const Eigen::Ref<const Eigen::VectorXd>& v) override {
+    inner_->SetJointState(q, v);
+  }
+  void GetJointState(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v) const override {
+    inner_->GetJointState(q, v);
+  }
+  void GetJointAcceleration(Eigen::Ref<Eigen::VectorXd> qdd) const override {
+    inner_->GetJointAcceleration(qdd);
+  }
+  void Step(const Eigen::Ref<const Eigen::VectorXd>& u, const Eigen::Ref<const Eigen::VectorXd>& w,
+            const Eigen::Ref<const Eigen::VectorXd>& w_rate) override {
+    inner_->Step(u, w, w_rate);
+  }
+  void GetActuatorTruth(Eigen::Ref<Eigen::VectorXd> x) const override {
+    inner_->GetActuatorTruth(x);
+  }
+  void GetBodyPoses(std::vector<Pose>* poses) const override { inner_->GetBodyPoses(poses); }
+
+ private:
+  std::unique_ptr<EngineDynamics> inner_;
+};
+
+TEST_CASE(
+    "point coupling: a realisation without shared force elements still gets its truth; "
+    "a hand needs them",
+    "[forces][point_coupling][hand]") {
+  ModelSpec spec = Slider(0.2);
+  spec.forces = {Grip(0, Eigen::Vector3d::Zero(), 2000, 4)};
+  const double h = 1e-4;
+  auto engine = std::make_unique<EngineDynamics>(spec, MakePlant("bullet", spec, {}, h));
+  MultibodyModel opaque(spec, std::make_unique<OpaqueDynamics>(std::move(engine)), 1);
+  auto shared = OnEngine(spec, "bullet", h);
+  REQUIRE(opaque.truth().size() == shared->truth().size());
+  Eigen::VectorXd a(opaque.truth().size()), b(shared->truth().size());
+  const Eigen::VectorXd u = Eigen::VectorXd::Zero(0);
+  const Eigen::VectorXd w = Eigen::VectorXd::Constant(1, 0.01);
+  const Eigen::VectorXd w_rate = Eigen::VectorXd::Constant(1, 0.2);
+  for (Model* m : {static_cast<Model*>(&opaque), static_cast<Model*>(shared.get())}) {
+    m->Reset();
+    for (int i = 0; i < 500; ++i) m->Step(u, w, w_rate);
+    m->SetDisturbances(w, w_rate);
+  }
+  opaque.GetTruth(a);
+  shared->GetTruth(b);
+  CHECK(a == b);
+  CHECK(std::abs(a[opaque.truth().Require("x/user/force_x", "test")]) > 1);
+  // A hand's state lives in the realisation's force elements: refused without them.
+  spec.forces = {Hand(0, Eigen::Vector3d::Zero())};
+  auto inner = std::make_unique<EngineDynamics>(spec, MakePlant("bullet", spec, {}, h));
+  CHECK_THROWS_WITH(MultibodyModel(spec, std::make_unique<OpaqueDynamics>(std::move(inner)), 1),
+                    Catch::Contains("HandModel") && Catch::Contains("model 'slider'"));
+}
+
 TEST_CASE("hand: held on a fixed point it settles where the pad balances the drive",
           "[forces][hand]") {
   ModelSpec spec = PlanarArm();
@@ -281,8 +347,8 @@ TEST_CASE("hand: held on a fixed point it settles where the pad balances the dri
   CHECK(x[3] == 0);  // the point does not move: no power
   const Eigen::Vector2d expected = ArmJacobian(q).transpose() * force;
   CHECK((tau - expected).norm() < 1e-9 * expected.norm());
-  CHECK(forces.PotentialEnergy(q, w) ==
-        Approx(0.5 * k_c * (settled - p).squaredNorm() + 0.5 * k_d * (target - settled).squaredNorm()));
+  CHECK(forces.PotentialEnergy(q, w) == Approx(0.5 * k_c * (settled - p).squaredNorm() +
+                                               0.5 * k_d * (target - settled).squaredNorm()));
   CHECK(forces.HandKineticEnergy() < 1e-20);
   // Reset: back on the point at rest (at whatever configuration the realisation restarts at).
   forces.Reset();
@@ -300,8 +366,8 @@ struct SprungSliderWithHand {
   HandModel hand;
   double target = 0.05;
   Eigen::Vector4d Rate(const Eigen::Vector4d& s) const {
-    const double force = hand.contact_stiffness * (s[2] - s[0]) +
-                         hand.contact_damping * (s[3] - s[1]);
+    const double force =
+        hand.contact_stiffness * (s[2] - s[0]) + hand.contact_damping * (s[3] - s[1]);
     const double drive = hand.drive_stiffness * (target - s[2]) - hand.drive_damping * s[3];
     return {s[1], (force - k_b * s[0] - c_b * s[1]) / mass, s[3], (drive - force) / hand.mass};
   }
@@ -505,8 +571,8 @@ TEST_CASE("current amplifier: effort K_t gear clamp(u / (K_t gear), +-limit), cu
   REQUIRE_NOTHROW(slider.Validate());
   CHECK(Actuators(slider, 1e-3).commands()[0].unit == "N");
   slider.actuators = {Amplifier(0, "u/slide/current", 100, 2)};
-  CHECK_THROWS_WITH(slider.Validate(), Catch::Contains("current amplifier") &&
-                                           Catch::Contains("u/<element>/force"));
+  CHECK_THROWS_WITH(slider.Validate(),
+                    Catch::Contains("current amplifier") && Catch::Contains("u/<element>/force"));
   // Bad parameters.
   slider.actuators = {Amplifier(0, "u/slide/force", 100, 0)};
   CHECK_THROWS_WITH(slider.Validate(), Catch::Contains("current_limit"));
@@ -518,8 +584,7 @@ TEST_CASE("current amplifier: effort K_t gear clamp(u / (K_t gear), +-limit), cu
 TEST_CASE("point coupling and hand: bad parameters are ConfigErrors naming the element",
           "[forces][validate]") {
   ModelSpec spec = PlanarArm();
-  auto rejects = [&](const ForceElement& element, const std::string& what,
-                     const std::string& key) {
+  auto rejects = [&](const ForceElement& element, const std::string& what, const std::string& key) {
     spec.forces = {element};
     INFO(what << " / " << key);
     CHECK_THROWS_AS(spec.Validate(), ConfigError);
