@@ -83,6 +83,32 @@ Eigen::MatrixXd JacobianFromPoses(const ModelSpec& spec, const std::vector<Pose>
   return jac;
 }
 
+/// Adds `weight` times each column of the linear (or, with `angular`, angular) world Jacobian
+/// of `point` on `body` to `jac` (3 x n), from the poses of every body; body -1 adds nothing.
+/// The same columns as JacobianFromPoses. No allocation.
+void AddJacobianFromPoses(const ModelSpec& spec, const std::vector<Pose>& poses, int body,
+                          const Eigen::Vector3d& point, bool angular, const Eigen::Matrix3d& weight,
+                          Eigen::Ref<Eigen::MatrixXd> jac) {
+  if (body < 0) return;
+  const Eigen::Vector3d p = poses[body].Apply(point);
+  for (int i = body; i >= 0; i = spec.joints[i].parent) {
+    const JointSpec& j = spec.joints[i];
+    const Pose parent = j.parent < 0 ? Pose{} : poses[j.parent];
+    const Pose joint_frame = parent * j.origin;
+    const Eigen::Vector3d axis = joint_frame.orientation * j.axis;
+    const bool revolute = j.type == JointType::kRevolute;
+    Eigen::Vector3d column = Eigen::Vector3d::Zero();
+    if (angular) {
+      if (revolute) column = axis;
+    } else if (revolute) {
+      column = axis.cross(p - joint_frame.position);
+    } else {
+      column = axis;
+    }
+    jac.col(i) += weight * column;
+  }
+}
+
 Eigen::Matrix3d Skew(const Eigen::Vector3d& u) {
   Eigen::Matrix3d s;
   s << 0, -u.z(), u.y(), u.z(), 0, -u.x(), -u.y(), u.x(), 0;
@@ -179,6 +205,13 @@ Eigen::MatrixXd PointJacobian(const ModelSpec& spec, const Eigen::VectorXd& q, i
   return JacobianFromPoses(spec, ForwardKinematics(spec, q), body, point, /*angular=*/false);
 }
 
+void PointJacobianInto(const ModelSpec& spec, const std::vector<Pose>& poses, int body,
+                       const Eigen::Vector3d& point, Eigen::Ref<Eigen::MatrixXd> jac) {
+  jac.setZero();
+  AddJacobianFromPoses(spec, poses, body, point, /*angular=*/false, Eigen::Matrix3d::Identity(),
+                       jac);
+}
+
 Eigen::MatrixXd AngularJacobian(const ModelSpec& spec, const Eigen::VectorXd& q, int body) {
   return JacobianFromPoses(spec, ForwardKinematics(spec, q), body, Eigen::Vector3d::Zero(),
                            /*angular=*/true);
@@ -230,6 +263,26 @@ double GravityPotential(const ModelSpec& spec, const Eigen::VectorXd& q) {
     energy -= body.mass * spec.gravity.dot(BodyPose(spec, q, b).Apply(body.com));
   }
   return energy;
+}
+
+void GravityGradientInto(const ModelSpec& spec, const std::vector<Pose>& poses,
+                         Eigen::Ref<Eigen::VectorXd> gradient) {
+  gradient.setZero();
+  for (int b = 0; b < spec.num_joints(); ++b) {
+    const BodySpec& body = spec.bodies[b];
+    const Eigen::Vector3d force = body.mass * spec.gravity;  // N, world.
+    const Eigen::Vector3d p = poses[b].Apply(body.com);
+    // dV/dq_i = -force . dp/dq_i for every joint i on the body's path to the root.
+    for (int i = b; i >= 0; i = spec.joints[i].parent) {
+      const JointSpec& j = spec.joints[i];
+      const Pose joint_frame = (j.parent < 0 ? Pose{} : poses[j.parent]) * j.origin;
+      const Eigen::Vector3d axis = joint_frame.orientation * j.axis;
+      const Eigen::Vector3d column = j.type == JointType::kRevolute
+                                         ? Eigen::Vector3d(axis.cross(p - joint_frame.position))
+                                         : axis;
+      gradient[i] -= force.dot(column);
+    }
+  }
 }
 
 Eigen::VectorXd InitialPositions(const ModelSpec& spec) {
@@ -323,6 +376,33 @@ Eigen::MatrixXd ClosureJacobian(const ModelSpec& spec, const Eigen::VectorXd& q)
     }
   }
   return jac;
+}
+
+void ClosureJacobianInto(const ModelSpec& spec, const Eigen::VectorXd& q, std::vector<Pose>* poses,
+                         Eigen::Ref<Eigen::MatrixXd> jac) {
+  ForwardKinematicsInto(spec, q, poses);
+  jac.setZero();
+  const Eigen::Matrix3d identity = Eigen::Matrix3d::Identity();
+  int row = 0;
+  for (const ClosureSpec& c : spec.closures) {
+    AddJacobianFromPoses(spec, *poses, c.body_a, c.point_a, false, identity,
+                         jac.middleRows(row, 3));
+    AddJacobianFromPoses(spec, *poses, c.body_b, c.point_b, false, -identity,
+                         jac.middleRows(row, 3));
+    row += 3;
+    if (c.type == ClosureType::kHinge) {
+      // As ClosureJacobian: [u_b]x [u_a]x w_a - [u_a]x [u_b]x w_b.
+      Eigen::Vector3d u_a, u_b;
+      ClosureAxes(spec, q, c, &u_a, &u_b);
+      const Eigen::Matrix3d weight_a = Skew(u_b) * Skew(u_a);
+      const Eigen::Matrix3d weight_b = -(Skew(u_a) * Skew(u_b));
+      AddJacobianFromPoses(spec, *poses, c.body_a, c.point_a, true, weight_a,
+                           jac.middleRows(row, 3));
+      AddJacobianFromPoses(spec, *poses, c.body_b, c.point_b, true, weight_b,
+                           jac.middleRows(row, 3));
+      row += 3;
+    }
+  }
 }
 
 void AssembleClosures(ModelSpec* spec) {

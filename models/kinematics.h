@@ -31,6 +31,11 @@ Pose JointMotion(const JointSpec& joint, double qi);
 Eigen::MatrixXd PointJacobian(const ModelSpec& spec, const Eigen::VectorXd& q, int body,
                               const Eigen::Vector3d& point);
 
+/// Same as PointJacobian, into a preallocated 3 x n `jac`, from the world `poses` of every body
+/// (ForwardKinematicsInto at q): no allocation.
+void PointJacobianInto(const ModelSpec& spec, const std::vector<Pose>& poses, int body,
+                       const Eigen::Vector3d& point, Eigen::Ref<Eigen::MatrixXd> jac);
+
 /// World-frame angular Jacobian (3 x n) of `body` at q: its angular velocity is J v (rad/s).
 /// Body -1 (the world) gives zeros.
 Eigen::MatrixXd AngularJacobian(const ModelSpec& spec, const Eigen::VectorXd& q, int body);
@@ -74,6 +79,14 @@ double KineticEnergy(const ModelSpec& spec, const Eigen::VectorXd& q, const Eige
 /// Gravity potential energy (J): -sum over bodies of m gravity . p_com (zero at the world
 /// origin). No allocation.
 double GravityPotential(const ModelSpec& spec, const Eigen::VectorXd& q);
+
+/// The gradient of GravityPotential, dV/dq (N*m per revolute joint, N per prismatic one):
+/// G = -sum over bodies of m J_com^T gravity, from the world `poses` of every body
+/// (ForwardKinematicsInto at q), into a preallocated n-vector `gradient`. It is the effort each
+/// joint of the tree must give to hold it against gravity (the N of M qdd + C qd + N = tau).
+/// No allocation.
+void GravityGradientInto(const ModelSpec& spec, const std::vector<Pose>& poses,
+                         Eigen::Ref<Eigen::VectorXd> gradient);
 
 /// q(0) and v(0) of the spec: every joint's `initial` and `initial_rate`.
 Eigen::VectorXd InitialPositions(const ModelSpec& spec);
@@ -121,6 +134,11 @@ Eigen::VectorXd ClosureResidual(const ModelSpec& spec, const Eigen::VectorXd& q)
 /// d ClosureResidual / dq (ClosureRows x n): joint rates v keep the loops closed iff
 /// ClosureJacobian(q) v = 0.
 Eigen::MatrixXd ClosureJacobian(const ModelSpec& spec, const Eigen::VectorXd& q);
+
+/// Same as ClosureJacobian, into a preallocated ClosureRows x n `jac`; `poses` (one per body) is
+/// scratch, left holding ForwardKinematics at q. No allocation.
+void ClosureJacobianInto(const ModelSpec& spec, const Eigen::VectorXd& q, std::vector<Pose>* poses,
+                         Eigen::Ref<Eigen::MatrixXd> jac);
 
 /// Solves, in place, the dependent joints' `initial` (Gauss-Newton on ClosureResidual with the
 /// independent joints held at their `initial`: minimum-norm steps, halved until the residual

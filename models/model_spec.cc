@@ -90,6 +90,118 @@ void ValidateClosures(const ModelSpec& spec) {
   }
 }
 
+/// The world axis letter ("x", "y", "z") of a unit axis along +x, +y or +z; "" otherwise.
+std::string WorldAxisName(const Eigen::Vector3d& axis) {
+  for (int k = 0; k < 3; ++k) {
+    if ((axis - Eigen::Vector3d::Unit(k)).norm() <= 1e-9) return std::string(1, "xyz"[k]);
+  }
+  return "";
+}
+
+/// One EncoderKinematicsSpec of ModelSpec::Validate (the joints and bodies are checked). The
+/// channel quantity names the reading: for a point position the axis ("x", "y", "z" for the
+/// world's +x, +y, +z; any other axis a name of its own, not x, y or z: "normal"), for a
+/// Jacobian entry "jacobian_<axis name>_<joint>", for a gravity torque "gravity_torque" on a
+/// channel whose element is the joint's name (y/<joint>/gravity_torque, either joint type).
+void ValidateEncoderKinematics(const ModelSpec& spec, const EncoderKinematicsSpec& e) {
+  const std::string label = e.channel.empty() ? e.truth : e.channel;
+  const std::string what = fmt::format("model '{}': encoder kinematics sensor {}", spec.name,
+                                       label.empty() ? std::string("(unnamed)") : label);
+  if (e.channel.empty() && e.truth.empty()) {
+    throw ConfigError(
+        fmt::format("{}: needs a measurement channel y/<element>/<quantity> or a truth channel "
+                    "x/<element>/<quantity> (both are empty)",
+                    what));
+  }
+  if (!(e.noise_std >= 0) || !std::isfinite(e.noise_std)) {
+    throw ConfigError(
+        fmt::format("{}: noise_std must be finite and >= 0, got {:g}", what, e.noise_std));
+  }
+  const int n = spec.num_joints();
+  const bool point = e.quantity != EncoderKinematicsQuantity::kGravityTorque;
+  const bool needs_joint = e.quantity != EncoderKinematicsQuantity::kPointPosition;
+  std::string axis_name;
+  if (point) {
+    if (e.body < 0 || e.body >= static_cast<int>(spec.bodies.size())) {
+      throw ConfigError(fmt::format("{}: body = {} must be a body index in [0, {}]", what, e.body,
+                                    spec.bodies.size() - 1));
+    }
+    if (!e.point.allFinite()) throw ConfigError(fmt::format("{}: point must be finite (m)", what));
+    if (!e.axis.allFinite() || std::abs(e.axis.norm() - 1) > 1e-9) {
+      throw ConfigError(fmt::format(
+          "{}: axis = ({:g}, {:g}, {:g}) must be a unit vector (world frame; norm {:g})", what,
+          e.axis.x(), e.axis.y(), e.axis.z(), e.axis.norm()));
+    }
+    axis_name = WorldAxisName(e.axis);
+  }
+  if (needs_joint) {
+    if (e.joint < 0 || e.joint >= n) {
+      throw ConfigError(
+          fmt::format("{}: joint = {} must be a joint index in [0, {}]", what, e.joint, n - 1));
+    }
+    if (spec.joints[e.joint].dependent) {
+      throw ConfigError(fmt::format(
+          "{}: joint '{}' is dependent (its coordinate follows from the loop closures); a "
+          "Jacobian entry or a gravity torque is taken with respect to an independent joint",
+          what, spec.joints[e.joint].name));
+    }
+  }
+  const std::string joint_name = needs_joint ? spec.joints[e.joint].name : std::string();
+  auto check = [&](const std::string& channel, const char* role) {
+    if (channel.empty()) return;
+    const ChannelName c = SplitChannelName(channel);
+    if (c.role != role || c.element.empty() || c.quantity.empty()) {
+      throw ConfigError(fmt::format("{}: channel '{}' must be named {}/<element>/<quantity>", what,
+                                    channel, role));
+    }
+    const auto is_world_letter = [](const std::string& a) {
+      return a == "x" || a == "y" || a == "z";
+    };
+    // The axis part of a point quantity: the world letter, or for another axis any name but
+    // a world letter.
+    auto check_axis_part = [&](const std::string& part, const std::string& expected_form) {
+      const bool ok =
+          axis_name.empty() ? !part.empty() && !is_world_letter(part) : part == axis_name;
+      if (!ok) {
+        throw ConfigError(fmt::format(
+            "{}: channel '{}': axis ({:g}, {:g}, {:g}) must be named {} ({})", what, channel,
+            e.axis.x(), e.axis.y(), e.axis.z(),
+            axis_name.empty() ? expected_form : fmt::format("'{}'", axis_name),
+            axis_name.empty()
+                ? "an axis other than the world's +x, +y, +z has a name of its own, not x, y or z"
+                : "x, y, z name the world's +x, +y, +z axes"));
+      }
+    };
+    switch (e.quantity) {
+      case EncoderKinematicsQuantity::kPointPosition:
+        check_axis_part(c.quantity, fmt::format("{}/<element>/<axis name>", role));
+        break;
+      case EncoderKinematicsQuantity::kPointJacobian: {
+        const std::string prefix = "jacobian_", suffix = "_" + joint_name;
+        const std::string& q = c.quantity;
+        if (q.size() <= prefix.size() + suffix.size() || q.compare(0, prefix.size(), prefix) != 0 ||
+            q.compare(q.size() - suffix.size(), suffix.size(), suffix) != 0) {
+          throw ConfigError(fmt::format(
+              "{}: channel '{}' must be named {}/<element>/jacobian_{}_{} (jacobian_<axis>_<the "
+              "independent joint>)",
+              what, channel, role, axis_name.empty() ? "<axis name>" : axis_name, joint_name));
+        }
+        check_axis_part(q.substr(prefix.size(), q.size() - prefix.size() - suffix.size()),
+                        fmt::format("{}/<element>/jacobian_<axis name>_{}", role, joint_name));
+        break;
+      }
+      case EncoderKinematicsQuantity::kGravityTorque:
+        if (c.element != joint_name || c.quantity != "gravity_torque") {
+          throw ConfigError(fmt::format("{}: channel '{}' must be named {}/{}/gravity_torque", what,
+                                        channel, role, joint_name));
+        }
+        break;
+    }
+  };
+  check(e.channel, "y");
+  check(e.truth, "x");
+}
+
 }  // namespace
 
 void ModelSpec::Validate() const {
@@ -286,8 +398,13 @@ void ModelSpec::Validate() const {
         throw ConfigError(
             fmt::format("model '{}': two sensors share the truth channel '{}'", name, truth));
       }
+      // A gravity-torque reading is named for its joint (x/<joint>/gravity_torque: no joint
+      // state channel has that quantity); every other derived truth names another element.
+      const auto* encoder = std::get_if<EncoderKinematicsSpec>(&sensor);
+      const bool named_for_joint =
+          encoder != nullptr && encoder->quantity == EncoderKinematicsQuantity::kGravityTorque;
       for (const JointSpec& j : joints) {
-        if (SplitChannelName(truth).element == j.name) {
+        if (!named_for_joint && SplitChannelName(truth).element == j.name) {
           throw ConfigError(fmt::format(
               "model '{}': sensor truth channel '{}' is named for joint '{}', whose truth "
               "channels are the joint state's; name it for another element",
@@ -349,6 +466,8 @@ void ModelSpec::Validate() const {
             "valve x/<j>/pressure and x/<j>/spool)",
             name, what, t->source));
       }
+    } else if (const auto* e = std::get_if<EncoderKinematicsSpec>(&sensor)) {
+      ValidateEncoderKinematics(*this, *e);
     } else {
       const auto& acc = std::get<AccelerometerSpec>(sensor);
       check_channel(acc.channel, "y", "acceleration", "accelerometer");

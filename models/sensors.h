@@ -3,9 +3,12 @@
 /// (Bullet, ODE, the analytic reference). Joint position/rate sensors with encoder quantisation
 /// (counts per revolution or per metre), rate estimates from the encoder, joint accelerations,
 /// accelerometers, velocities and displacements of body points, deflections (a joint minus a
-/// disturbance), actuator truth values as measurements, and seeded Gaussian noise. The derived
-/// sensors may also give noise-free truth channels (truth_layout, Truth).
+/// disturbance), actuator truth values as measurements, encoder kinematics (a body point's
+/// position, its Jacobian and the gravity torques at the encoder configuration, through the loop
+/// closures), and seeded Gaussian noise. The derived sensors may also give noise-free truth
+/// channels (truth_layout, Truth).
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <cstdint>
 #include <vector>
@@ -40,6 +43,24 @@ struct SensorInput {
 };
 
 /// Every sensor of a spec: the measurement layout (y/...) and the readings.
+///
+/// Encoder kinematics (EncoderKinematicsSpec, models/model_spec.h), as implemented:
+/// - Channel names (ModelSpec::Validate): a point position's quantity is its axis, "x", "y" or
+///   "z" for the world's +x, +y, +z (unit m); any other unit axis (-x included) takes a name of
+///   its own that is not x, y or z ("normal"). A Jacobian entry is
+///   "jacobian_<axis name>_<joint name>" (m/rad on a revolute joint, m/m on a prismatic one). A
+///   gravity reading is "gravity_torque" on either joint type (N*m or N) and its element is the
+///   joint's name (y/joint2/gravity_torque; its truth x/joint2/gravity_torque). The joint of a
+///   Jacobian or gravity reading must be independent.
+/// - The encoder of an independent joint is its first kPosition JointSensorSpec (counts, gear;
+///   none = exact); the reading uses it noise-free, floor-quantised.
+/// - S = dq_dep/dq_ind = -(C_dep' C_dep)^-1 C_dep' C_ind, C = ClosureJacobian (the least-squares
+///   solution: redundant closure rows, e.g. a planar loop closed by a 3D point, are harmless).
+///   S at the true q moves the dependent joints to q_e; the Jacobian J_ind + J_dep S and the
+///   gravity torque G_ind + S' G_dep (G = dV/dq of the tree) use S at q_e, the configuration
+///   they are read at, as a driver computing from its encoders would. At a singular
+///   configuration of the loop (C_dep rank deficient) the readings are not defined.
+/// - Truth: the same reading at the true configuration (no quantisation, S at q).
 class Sensors {
  public:
   /// `seed` is the scenario seed; each sensor's noise stream is DeriveSeed(seed, channel).
@@ -62,8 +83,20 @@ class Sensors {
   void Truth(const SensorInput& in, Eigen::Ref<Eigen::VectorXd> x) const;
 
  private:
-  /// The noise-free reading of a derived sensor (not a joint sensor).
+  /// The noise-free reading of a derived sensor (not a joint sensor); an encoder-kinematics
+  /// sensor reads the configuration PrepareEncoderKinematics left.
   double ReadDerived(size_t s, const SensorInput& in) const;
+  /// The encoder-kinematics state at q: with `at_encoders` the encoder configuration q_e (each
+  /// independent joint quantised by its kPosition sensor's encoder, the dependent joints moved
+  /// with them through S(q) to first order), else q itself; then, at that configuration, the
+  /// closure sensitivity S = dq_dep/dq_ind, the body poses and the gravity gradient. No
+  /// allocation.
+  void PrepareEncoderKinematics(const Eigen::VectorXd& q, bool at_encoders) const;
+  /// S = -(C_dep' C_dep)^-1 C_dep' C_ind at q into sensitivity_ (C = ClosureJacobian: the
+  /// least-squares solution, exact when redundant closure rows are consistent). No allocation.
+  void ClosureSensitivity(const Eigen::VectorXd& q) const;
+  /// An encoder-kinematics reading at the prepared configuration.
+  double ReadEncoderKinematics(const EncoderKinematicsSpec& e) const;
 
   struct JointReading {
     int joint = 0;
@@ -89,6 +122,18 @@ class Sensors {
   std::vector<double> last_position_, last_estimate_;
   int64_t steps_since_measure_ = 0;
   bool have_measure_ = false;
+  // Encoder kinematics: whether a sensor has a measurement (y) or a truth (x) reading, the
+  // independent and dependent joints, each joint's index among them, the independent joints'
+  // encoder resolutions (rad or m per count, 0 = exact), and preallocated scratch.
+  bool encoder_kinematics_measured_ = false, encoder_kinematics_truth_ = false;
+  bool needs_gravity_ = false;
+  std::vector<int> independent_, dependent_, independent_index_;
+  std::vector<double> encoder_resolution_;  // per joint
+  mutable Eigen::VectorXd q_encoder_, gravity_gradient_;
+  mutable Eigen::MatrixXd closure_jacobian_, closure_dependent_, closure_independent_;
+  mutable Eigen::MatrixXd normal_, sensitivity_, point_jacobian_;
+  mutable Eigen::LDLT<Eigen::MatrixXd> normal_ldlt_;
+  mutable std::vector<Pose> encoder_poses_;
 };
 
 }  // namespace lb
