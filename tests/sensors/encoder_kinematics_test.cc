@@ -401,6 +401,34 @@ TEST_CASE(
   CHECK(ratios[1] == Approx(ratios[0]).epsilon(0.02));
 }
 
+TEST_CASE(
+    "encoder kinematics: through a hinge closure (6 rows of rank 4 on this tree) the "
+    "pendulum reads its closed form",
+    "[sensors][encoder_kinematics]") {
+  // The hinge pendulum: three dependent slides and a dependent pitch, the hinge pins the bob to
+  // the world origin about world x; only "roll" (joint 3) is free: the bob's COM sits at
+  // L (0, sin, -cos)(roll) and V = -m g L cos(roll), so dV/droll = m g L sin(roll).
+  const double roll = 0.7;
+  ModelSpec spec = testing::HingePendulumSpec(ClosureType::kHinge, roll);
+  const Eigen::Vector3d com(0, 0, -testing::kBobLength);
+  spec.sensors = {Encoder("y/roll/angle", 3, 1000, 1),
+                  Point("y/bob/y", 4, com, {0, 1, 0}, "x/bob_true/y"),
+                  Jacobian("y/bob/jacobian_z_roll", 4, com, {0, 0, 1}, 3),
+                  Gravity("y/roll/gravity_torque", 3, "x/roll/gravity_torque")};
+  REQUIRE_NOTHROW(spec.Validate());
+  Sensors sensors(spec, 1e-3, 2);
+  const Eigen::VectorXd q = InitialPositions(spec);
+  REQUIRE(q.norm() == Approx(roll).epsilon(1e-12));  // the slides and the pitch sit at 0
+  const Readings r = Read(sensors, q);
+  const double count = 2 * kPi / 1000, roll_e = count * std::floor(roll / count);
+  const double l = testing::kBobLength, mgl = testing::kBobMass * testing::kGravity * l;
+  CHECK(r.At(sensors, "y/bob/y") == Approx(l * std::sin(roll_e)).epsilon(1e-12));
+  CHECK(r.TruthAt(sensors, "x/bob_true/y") == Approx(l * std::sin(roll)).epsilon(1e-12));
+  CHECK(r.At(sensors, "y/bob/jacobian_z_roll") == Approx(l * std::sin(roll_e)).epsilon(1e-9));
+  CHECK(r.At(sensors, "y/roll/gravity_torque") == Approx(mgl * std::sin(roll_e)).epsilon(1e-9));
+  CHECK(r.TruthAt(sensors, "x/roll/gravity_torque") == Approx(mgl * std::sin(roll)).epsilon(1e-9));
+}
+
 // ---- The allocation-free kinematics ----
 
 TEST_CASE(
