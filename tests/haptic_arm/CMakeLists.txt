@@ -5,3 +5,5 @@ lb_add_test(haptic_arm_dynamics_test
             SOURCES haptic_arm_dynamics_test.cc
                     ${LB_ROOT}/models/haptic_arm/haptic_arm_dynamics.cc
             LIBS Eigen3::Eigen)
+# The model: the spec's closed chain against the closed form, the reference, parameters.
+lb_add_test(haptic_arm_model_test SOURCES haptic_arm_model_test.cc LIBS lb_models)
