@@ -7,3 +7,5 @@ lb_add_test(haptic_arm_dynamics_test
             LIBS Eigen3::Eigen)
 # The model: the spec's closed chain against the closed form, the reference, parameters.
 lb_add_test(haptic_arm_model_test SOURCES haptic_arm_model_test.cc LIBS lb_models)
+# Bullet and ODE against the reference on the open-loop scenario (first order in h).
+lb_add_test(haptic_arm_engines_test SOURCES haptic_arm_engines_test.cc LIBS lb_run)
