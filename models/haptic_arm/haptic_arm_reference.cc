@@ -6,6 +6,9 @@
 #include <fmt/format.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
+#include <variant>
+#include <vector>
 #include <Eigen/Geometry>
 
 #include "models/engine_dynamics.h"
@@ -61,11 +64,27 @@ class HapticArmReferencePlant : public Plant {
     // Generalized forces on theta: tau_ind + S^T tau_dep, S rows (0, -1, 1) and (0, 1, -1).
     const double dep = tau[3] - tau[4];
     tau_ = Eigen::Vector3d(tau[0], tau[1] - dep, tau[2] + dep);
-    const Vec6 k1 = Derivative(x_, tau_);
-    const Vec6 k2 = Derivative(x_ + 0.5 * h_ * k1, tau_);
-    const Vec6 k3 = Derivative(x_ + 0.5 * h_ * k2, tau_);
-    const Vec6 k4 = Derivative(x_ + h_ * k3, tau_);
-    x_ += (h_ / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4);
+    // RK4 is fourth order only where the dynamics are smooth: a step that crosses a travel
+    // limit (the stop's kink) is split at the crossing, located by bisection.
+    Vec6 x = x_;
+    double left = h_;
+    for (int split = 0; split < 4 && left > 0; ++split) {
+      const Vec6 end = Rk4(x, left);
+      if (SameRegions(x, end)) {
+        x = end;
+        left = 0;
+        break;
+      }
+      double lo = 0, hi = left;
+      for (int k = 0; k < 60 && hi - lo > 1e-15 * h_; ++k) {
+        const double mid = 0.5 * (lo + hi);
+        (SameRegions(x, Rk4(x, mid)) ? lo : hi) = mid;
+      }
+      x = Rk4(x, hi);
+      left -= hi;
+    }
+    if (left > 0) x = Rk4(x, left);
+    x_ = x;
   }
   bool GetJointAcceleration(Eigen::Ref<Eigen::VectorXd> qdd) const override {
     const Vec6 d = Derivative(x_, tau_);
@@ -79,13 +98,44 @@ class HapticArmReferencePlant : public Plant {
  private:
   using Vec6 = Eigen::Matrix<double, 6, 1>;
 
+  Vec6 Rk4(const Vec6& x, double h) const {
+    const Vec6 k1 = Derivative(x, tau_);
+    const Vec6 k2 = Derivative(x + 0.5 * h * k1, tau_);
+    const Vec6 k3 = Derivative(x + 0.5 * h * k2, tau_);
+    const Vec6 k4 = Derivative(x + h * k3, tau_);
+    return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+
+  // -1 below the lower limit, 0 inside, 1 above the upper one.
+  int Region(const Vec6& x, int j) const {
+    return x[j] > p_.upper_limits[j] ? 1 : x[j] < p_.lower_limits[j] ? -1 : 0;
+  }
+  bool SameRegions(const Vec6& a, const Vec6& b) const {
+    for (int j = 0; j < 3; ++j) {
+      if (Region(a, j) != Region(b, j)) return false;
+    }
+    return true;
+  }
+
   // x = (theta, theta'); returns x'.
   Vec6 Derivative(const Vec6& x, const Eigen::Vector3d& tau) const {
     const Eigen::Vector3d th = x.head<3>(), dth = x.tail<3>();
     Eigen::Matrix3d m = HapticArmMass(dyn_, th);
     m.diagonal() += armature_;
-    const Eigen::Vector3d rhs =
+    Eigen::Vector3d rhs =
         tau - HapticArmCoriolis(dyn_, th, dth) * dth - HapticArmGravity(dyn_, th);
+    // The travel stops, evaluated at every RK4 stage (a stiff spring held over the step
+    // would make the reference first order): pushing only, as JointTravelStop.
+    for (int j = 0; j < 3; ++j) {
+      const double q = th[j], v = dth[j];
+      if (q > p_.upper_limits[j]) {
+        rhs[j] += std::min(0.0, -p_.stop_stiffness * (q - p_.upper_limits[j]) -
+                                    p_.stop_damping * v);
+      } else if (q < p_.lower_limits[j]) {
+        rhs[j] += std::max(0.0, -p_.stop_stiffness * (q - p_.lower_limits[j]) -
+                                    p_.stop_damping * v);
+      }
+    }
     Vec6 d;
     d << dth, m.ldlt().solve(rhs);
     return d;
@@ -107,7 +157,13 @@ std::unique_ptr<Plant> MakeHapticArmReferencePlant(const HapticArmModelParams& p
 
 std::unique_ptr<Dynamics> MakeHapticArmReference(const HapticArmModelParams& p,
                                                  const ModelSpec& spec, double step) {
-  return std::make_unique<EngineDynamics>(spec, MakeHapticArmReferencePlant(p, step));
+  // The plant integrates the travel stops itself (at every RK4 stage); the shared force
+  // elements apply the rest (friction, the tip force, the user).
+  ModelSpec without_stops = spec;
+  std::erase_if(without_stops.forces, [](const ForceElement& f) {
+    return std::holds_alternative<JointTravelStop>(f);
+  });
+  return std::make_unique<EngineDynamics>(without_stops, MakeHapticArmReferencePlant(p, step));
 }
 
 }  // namespace lb

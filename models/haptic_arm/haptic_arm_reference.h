@@ -17,10 +17,12 @@ namespace lb {
 /// tau_ind + S^T tau_dep with the parallelogram relation q_elbow = theta3 - theta2,
 /// q_coupler = theta2 - theta3 (S = d q_dep / d theta); the dependent joints are reported from
 /// the same relation and the body poses are computed in closed form from the geometry. The
-/// parameters are the model's; nothing is read from the spec.
+/// joint travel stops (the model's lower_limits, upper_limits, stop_stiffness, stop_damping)
+/// act inside the RK4 stages. The parameters are the model's; nothing is read from the spec.
 std::unique_ptr<Plant> MakeHapticArmReferencePlant(const HapticArmModelParams& p, double step);
 
-/// The reference plant behind the shared actuators and force elements of `spec`.
+/// The reference plant behind the shared actuators and force elements of `spec` (all but the
+/// travel stops, which the plant integrates itself).
 std::unique_ptr<Dynamics> MakeHapticArmReference(const HapticArmModelParams& p,
                                                  const ModelSpec& spec, double step);
 

@@ -181,32 +181,44 @@ TEST_CASE("haptic_arm: the reference's closed-form body poses equal the spec's k
 
 TEST_CASE("haptic_arm: the reference conserves energy with friction and actuators off",
           "[haptic_arm]") {
-  // The conservative overrides; the plant alone (the stops and friction are shared force
-  // elements outside it): inertia and gravity, which tips the over-balanced forearm over.
+  // The conservative overrides; the plant alone: inertia, gravity (which tips the
+  // over-balanced forearm over) and the undamped travel stops it integrates itself.
   std::string overrides;
   for (const std::string& o : HapticArmModelEntry().conservative) overrides += o + "\n";
   const HapticArmModelParams p =
       Params(overrides + "initial_angles = [0.2, 0.3, -0.2]\ninitial_rates = [1.0, -0.8, 0.6]\n");
   ModelSpec spec = BuildHapticArmSpec(p);
   AssembleClosures(&spec);
-  std::unique_ptr<Plant> plant = MakeHapticArmReferencePlant(p, 2.5e-4);
+  std::unique_ptr<Plant> plant = MakeHapticArmReferencePlant(p, 1e-4);
   Eigen::VectorXd q = InitialPositions(spec), v = InitialRates(spec);
   plant->SetState(q, v);
   auto energy = [&] {
     double armature = 0;
     for (int i = 0; i < 5; ++i) armature += 0.5 * spec.joints[i].armature * v[i] * v[i];
-    return KineticEnergy(spec, q, v) + armature + GravityPotential(spec, q);
+    double stops = 0;
+    for (int j = 0; j < 3; ++j) {
+      const double x = q[j] > p.upper_limits[j]   ? q[j] - p.upper_limits[j]
+                       : q[j] < p.lower_limits[j] ? q[j] - p.lower_limits[j]
+                                                  : 0.0;
+      stops += 0.5 * p.stop_stiffness * x * x;
+    }
+    return KineticEnergy(spec, q, v) + armature + GravityPotential(spec, q) + stops;
   };
   const double e0 = energy(), k0 = energy() - GravityPotential(spec, q);
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(5);
-  double worst = 0, worst_gap = 0;
-  for (int k = 0; k < 4000; ++k) {  // 1 s
+  double worst = 0, worst_gap = 0, deepest = 0;
+  for (int k = 0; k < 10000; ++k) {  // 1 s
     plant->Step(tau);
     plant->GetState(q, v);
+    for (int j = 0; j < 3; ++j) {
+      deepest = std::max({deepest, q[j] - p.upper_limits[j], p.lower_limits[j] - q[j]});
+    }
     worst = std::max(worst, std::abs(energy() - e0));
     worst_gap = std::max(worst_gap, ClosureGaps(spec, q)[0]);
   }
-  INFO("energy drift " << worst << " J of kinetic energy " << k0 << " J");
+  INFO("energy drift " << worst << " J of kinetic energy " << k0 << " J; deepest on a stop "
+                           << deepest << " rad");
+  CHECK(deepest > 0);  // the forearm falls onto a stop and bounces
   CHECK(worst < 1e-9 * k0);
   CHECK(worst_gap < 1e-15);  // the reference lives on the manifold
 }
