@@ -75,6 +75,27 @@ double MaxPositionError(const ModelSpec& spec, const Recording& a, const Recordi
   return worst;
 }
 
+/// (q, v) moved onto the spec's loop closures: the independent joints keep their values and the
+/// dependent ones are solved from them (AssembleClosures), continued from the spec's assembled
+/// initial state in small steps so the solve stays on the spec's branch (a parallelogram also
+/// closes crossed). Unchanged for a tree.
+void Assemble(const ModelSpec& spec, Eigen::VectorXd* q, Eigen::VectorXd* v) {
+  if (spec.closures.empty()) return;
+  ModelSpec copy = spec;
+  const Eigen::VectorXd start = InitialPositions(spec);
+  constexpr int kSteps = 50;
+  for (int k = 1; k <= kSteps; ++k) {
+    for (int i = 0; i < copy.num_joints(); ++i) {
+      if (copy.joints[i].dependent) continue;  // seeded with the last solution
+      copy.joints[i].initial = start[i] + (double(k) / kSteps) * ((*q)[i] - start[i]);
+      copy.joints[i].initial_rate = (*v)[i];
+    }
+    AssembleClosures(&copy);
+  }
+  *q = InitialPositions(copy);
+  *v = InitialRates(copy);
+}
+
 TEST_CASE("conformance: every multibody model has an open-loop scenario", "[conformance]") {
   REQUIRE_FALSE(MultibodyModels().empty());
   for (const ModelEntry& m : MultibodyModels()) {
@@ -115,6 +136,7 @@ TEST_CASE("conformance: body poses follow the spec's forward kinematics on every
       for (int trial = 0; trial < 5; ++trial) {
         Eigen::VectorXd q(n), v = Eigen::VectorXd::Zero(n);
         for (int i = 0; i < n; ++i) q[i] = 0.7 * trial - 1.3 + 0.45 * i;
+        Assemble(spec, &q, &v);
         model->dynamics().SetJointState(q, v);
         Eigen::VectorXd q_read(n), v_read(n);
         model->dynamics().GetJointState(q_read, v_read);
@@ -181,6 +203,7 @@ TEST_CASE("conformance: energy is conserved on every realisation with dissipatio
           q[i] = 0.3 + 0.4 * i;
           v[i] = (i % 2 ? -2.0 : 1.5);
         }
+        Assemble(spec, &q, &v);
         Dynamics& dynamics = model->dynamics();
         dynamics.Reset(q, v);
         const auto energy = [&] {
