@@ -41,17 +41,14 @@ void HapticArmModelParams::Serialize(A* a) {
                "l1 = l2 = 0.14 m, the rest scaled); a key given beside it overrides the set");
   a->Visit("l1", &l1, "m", "upper arm length, shoulder to elbow", Positive());
   a->Visit("l2", &l2, "m", "forearm length, elbow to tip", Positive());
-  a->Visit("l3", &l3, "m", "rear crank length: the coupler's offset along the forearm",
-           Positive());
+  a->Visit("l3", &l3, "m", "rear crank length: the coupler's offset along the forearm", Positive());
   a->Visit("l5", &l5, "m", "upper-arm COM along the arm from the shoulder (< 0: behind it)");
-  a->Visit("l6", &l6, "m", "rear-crank COM from the shoulder, opposite the forearm",
-           NonNegative());
+  a->Visit("l6", &l6, "m", "rear-crank COM from the shoulder, opposite the forearm", NonNegative());
   a->Visit("m_a", &m_a, "kg", "forearm mass", Positive());
   a->Visit("m_c", &m_c, "kg", "coupler mass", Positive());
   a->Visit("m_be", &m_be, "kg", "upper arm mass", Positive());
   a->Visit("m_df", &m_df, "kg", "rear crank and counterweight mass", Positive());
-  a->Visit("m_base", &m_base, "kg", "base mass (assumed; does not enter the dynamics)",
-           Positive());
+  a->Visit("m_base", &m_base, "kg", "base mass (assumed; does not enter the dynamics)", Positive());
   a->Visit("inertia_a", &inertia_a, "kg*m^2",
            "forearm principal inertias [xx, yy, zz] about its COM (y along the forearm)");
   a->Visit("inertia_c", &inertia_c, "kg*m^2",
@@ -62,25 +59,22 @@ void HapticArmModelParams::Serialize(A* a) {
            "rear crank principal inertias [xx, yy, zz] about the shoulder point (y along it)");
   a->Visit("inertia_base_yy", &inertia_base_yy, "kg*m^2", "base inertia about the yaw axis",
            Positive());
-  a->Visit("gravity", &gravity, "m/s^2", "gravitational acceleration (along -y)",
-           NonNegative());
+  a->Visit("gravity", &gravity, "m/s^2", "gravitational acceleration (along -y)", NonNegative());
   a->Visit("rotor_inertia", &rotor_inertia, "kg*m^2",
            "motor rotor inertia (Maxon RE25: 1.03e-6), reflected as gear^2 times on each joint; "
            "0 = off",
            NonNegative());
   a->Visit("gear", &gear, "-", "capstan ratios [eta1, eta2, eta3] (motor turns per joint turn)");
-  a->Visit("torque_constant", &torque_constant, "N*m/A", "motor torque constant K_t",
-           Positive());
+  a->Visit("torque_constant", &torque_constant, "N*m/A", "motor torque constant K_t", Positive());
   a->VisitEnum("torque_limit", &torque_limit, HapticArmTorqueLimits(),
                "which motor torque limits the amplifier current: stall or continuous");
   a->Visit("stall_torque", &stall_torque, "N*m", "motor stall torque", Positive());
-  a->Visit("continuous_torque", &continuous_torque, "N*m", "motor continuous torque",
-           Positive());
+  a->Visit("continuous_torque", &continuous_torque, "N*m", "motor continuous torque", Positive());
   a->Visit("encoder_counts", &encoder_counts, "counts/rev",
            "motor encoder counts (1024 lines x 4); joint resolution 2*pi/(counts*gear); 0 = exact",
            Range(0, 1e9));
-  a->Visit("joint_damping", &joint_damping, "N*m*s/rad",
-           "viscous friction on joints 1-3 (assumed)", NonNegative());
+  a->Visit("joint_damping", &joint_damping, "N*m*s/rad", "viscous friction on joints 1-3 (assumed)",
+           NonNegative());
   a->Visit("joint_coulomb", &joint_coulomb, "N*m",
            "Coulomb friction on joints 1-3 (assumed; Karnopp stick-slip)", NonNegative());
   a->Visit("lower_limits", &lower_limits, "rad", "travel-stop lower limits [theta1..3] (assumed)");
@@ -95,10 +89,8 @@ void HapticArmModelParams::Serialize(A* a) {
                "the simulated user at the tip: none, hand (a hand model) or velocity (a "
                "velocity source through a stiff grip, driven by w/user/displacement)");
   a->Visit("user_axis", &user_axis, "-", "velocity user: unit world direction of its motion");
-  a->Visit("user_stiffness", &user_stiffness, "N/m", "velocity user: grip stiffness",
-           Positive());
-  a->Visit("user_damping", &user_damping, "N*s/m", "velocity user: grip damping",
-           NonNegative());
+  a->Visit("user_stiffness", &user_stiffness, "N/m", "velocity user: grip stiffness", Positive());
+  a->Visit("user_damping", &user_damping, "N*s/m", "velocity user: grip damping", NonNegative());
   a->Visit("hand_mass", &hand_mass, "kg", "hand: mass", Positive());
   a->Visit("hand_contact_stiffness", &hand_contact_stiffness, "N/m",
            "hand: finger-pad stiffness on the tip", Positive());
@@ -126,8 +118,8 @@ void HapticArmModelParams::Validate() const {
   for (const auto* v : {&inertia_a, &inertia_c, &inertia_be, &inertia_df}) {
     for (double x : *v) {
       if (!(x > 0) || !std::isfinite(x)) {
-        throw ConfigError(fmt::format("principal inertias must be > 0 kg*m^2, got [{}]",
-                                      fmt::join(*v, ", ")));
+        throw ConfigError(
+            fmt::format("principal inertias must be > 0 kg*m^2, got [{}]", fmt::join(*v, ", ")));
       }
     }
   }
@@ -140,8 +132,8 @@ void HapticArmModelParams::Validate() const {
   for (int j = 0; j < 3; ++j) {
     if (!(lower_limits[j] < upper_limits[j])) {
       throw KeyError("lower_limits",
-                     fmt::format("lower_limits[{}] = {:g} must be below upper_limits[{}] = {:g}",
-                                 j, lower_limits[j], j, upper_limits[j]));
+                     fmt::format("lower_limits[{}] = {:g} must be below upper_limits[{}] = {:g}", j,
+                                 lower_limits[j], j, upper_limits[j]));
     }
     if (initial_angles[j] < lower_limits[j] || initial_angles[j] > upper_limits[j]) {
       throw KeyError("initial_angles",
@@ -161,8 +153,8 @@ void HapticArmModelParams::Validate() const {
   }
   const double axis_norm = Vec3(user_axis).norm();
   if (std::abs(axis_norm - 1) > 1e-9) {
-    throw KeyError("user_axis", fmt::format("user_axis must be a unit vector, |axis| = {:g}",
-                                            axis_norm));
+    throw KeyError("user_axis",
+                   fmt::format("user_axis must be a unit vector, |axis| = {:g}", axis_norm));
   }
 }
 
@@ -303,8 +295,8 @@ ModelSpec BuildHapticArmSpec(const HapticArmModelParams& p) {
     j.dependent = dependent;
     return j;
   };
-  s.joints.push_back(joint("joint1", -1, Eigen::Vector3d(0, p.l2, -p.l1), Eigen::Vector3d::UnitY(),
-                           false));
+  s.joints.push_back(
+      joint("joint1", -1, Eigen::Vector3d(0, p.l2, -p.l1), Eigen::Vector3d::UnitY(), false));
   s.joints.push_back(joint("joint2", 0, Eigen::Vector3d::Zero(), pitch_axis, false));
   s.joints.push_back(joint("joint3", 0, Eigen::Vector3d::Zero(), pitch_axis, false));
   s.joints.push_back(joint("elbow", 1, Eigen::Vector3d(0, 0, p.l1), pitch_axis, true));
@@ -336,8 +328,8 @@ ModelSpec BuildHapticArmSpec(const HapticArmModelParams& p) {
     if (p.joint_coulomb > 0) {
       s.forces.push_back(CoulombFriction{j, p.joint_coulomb, p.joint_coulomb, 1e-4});
     }
-    s.forces.push_back(JointTravelStop{j, p.lower_limits[j], p.upper_limits[j], p.stop_stiffness,
-                                       p.stop_damping});
+    s.forces.push_back(
+        JointTravelStop{j, p.lower_limits[j], p.upper_limits[j], p.stop_stiffness, p.stop_damping});
     const std::string name = fmt::format("joint{}", j + 1);
     ActuatorSpec a;
     a.joint = j;
@@ -423,10 +415,12 @@ ModelSpec BuildHapticArmSpec(const HapticArmModelParams& p) {
   const Eigen::Vector4d kBase(0.25, 0.27, 0.30, 1), kArm(0.80, 0.45, 0.12, 1),
       kCrank(0.20, 0.45, 0.75, 1), kCoupler(0.55, 0.55, 0.60, 1), kWeight(0.15, 0.15, 0.17, 1),
       kTip(0.90, 0.20, 0.15, 1);
-  const Eigen::Quaterniond z_to_y(Eigen::AngleAxisd(-0.5 * std::numbers::pi, Eigen::Vector3d::UnitX()));
+  const Eigen::Quaterniond z_to_y(
+      Eigen::AngleAxisd(-0.5 * std::numbers::pi, Eigen::Vector3d::UnitX()));
   const Eigen::Quaterniond z_to_minus_y(
       Eigen::AngleAxisd(0.5 * std::numbers::pi, Eigen::Vector3d::UnitX()));
-  const Eigen::Quaterniond z_to_x(Eigen::AngleAxisd(0.5 * std::numbers::pi, Eigen::Vector3d::UnitY()));
+  const Eigen::Quaterniond z_to_x(
+      Eigen::AngleAxisd(0.5 * std::numbers::pi, Eigen::Vector3d::UnitY()));
   // The base: a turntable below the shoulder and a column to the world floor.
   VisualSpec table = MakeVisual(0, Shape::kCylinder, {0.05, 0.05, 0.015}, {0, -0.04, 0}, kBase);
   table.pose.orientation = z_to_y;
@@ -442,10 +436,9 @@ ModelSpec BuildHapticArmSpec(const HapticArmModelParams& p) {
                                 {-0.012, 0.5 * (p.l6 - p.l3), 0}, kCrank);
   crank.pose.orientation = z_to_minus_y;
   s.visuals.push_back(crank);
-  s.visuals.push_back(
-      MakeVisual(2, Shape::kBox, {0.03, 0.025, 0.03}, {-0.012, p.l6, 0}, kWeight));
-  VisualSpec fore = MakeVisual(3, Shape::kCapsule, {kLinkRadius, kLinkRadius, p.l2},
-                               {0, -0.5 * p.l2, 0}, kArm);
+  s.visuals.push_back(MakeVisual(2, Shape::kBox, {0.03, 0.025, 0.03}, {-0.012, p.l6, 0}, kWeight));
+  VisualSpec fore =
+      MakeVisual(3, Shape::kCapsule, {kLinkRadius, kLinkRadius, p.l2}, {0, -0.5 * p.l2, 0}, kArm);
   fore.pose.orientation = z_to_minus_y;
   s.visuals.push_back(fore);
   s.visuals.push_back(MakeVisual(4, Shape::kCapsule, {kCouplerRadius, kCouplerRadius, p.l1},

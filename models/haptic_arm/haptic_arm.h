@@ -47,11 +47,11 @@ inline std::vector<std::string> HapticArmTorqueLimits() { return {"stall", "cont
 /// Premium 1.0 (l1 = l2 = 0.14 m, the rest scaled). A key given beside the set overrides it.
 struct HapticArmModelParams {
   std::string parameter_set = "cavusoglu_1_5";  ///< cavusoglu_1_5 | scaled_1_0.
-  double l1 = 0.215;    ///< m, upper arm, shoulder to elbow.
-  double l2 = 0.170;    ///< m, forearm, elbow to tip.
-  double l3 = 0.0325;   ///< m, rear-crank length (coupler offset along the forearm).
-  double l5 = -0.0368;  ///< m, upper-arm COM along the arm (negative: behind the shoulder).
-  double l6 = 0.0527;   ///< m, rear-crank COM opposite the forearm (the counterweight).
+  double l1 = 0.215;                            ///< m, upper arm, shoulder to elbow.
+  double l2 = 0.170;                            ///< m, forearm, elbow to tip.
+  double l3 = 0.0325;    ///< m, rear-crank length (coupler offset along the forearm).
+  double l5 = -0.0368;   ///< m, upper-arm COM along the arm (negative: behind the shoulder).
+  double l6 = 0.0527;    ///< m, rear-crank COM opposite the forearm (the counterweight).
   double m_a = 0.0202;   ///< kg, forearm.
   double m_c = 0.0249;   ///< kg, coupler.
   double m_be = 0.2359;  ///< kg, upper arm.
@@ -63,33 +63,33 @@ struct HapticArmModelParams {
   std::vector<double> inertia_c{0.959e-4, 0.959e-4, 0.0051e-4};
   std::vector<double> inertia_be{11.09e-4, 10.06e-4, 0.591e-4};
   std::vector<double> inertia_df{7.11e-4, 0.629e-4, 6.246e-4};
-  double inertia_base_yy = 11.87e-4;  ///< kg*m^2, base about the yaw axis.
-  double gravity = 9.81;              ///< m/s^2 along -y.
-  double rotor_inertia = 1.03e-6;     ///< kg*m^2, motor rotor (Maxon RE25); 0 = off.
+  double inertia_base_yy = 11.87e-4;           ///< kg*m^2, base about the yaw axis.
+  double gravity = 9.81;                       ///< m/s^2 along -y.
+  double rotor_inertia = 1.03e-6;              ///< kg*m^2, motor rotor (Maxon RE25); 0 = off.
   std::vector<double> gear{13.3, 11.2, 11.2};  ///< Capstan ratios eta (motor turns per joint turn).
-  double torque_constant = 0.0234;    ///< N*m/A, K_t.
-  std::string torque_limit = "stall";  ///< stall | continuous.
-  double stall_torque = 0.129;        ///< N*m at the motor.
-  double continuous_torque = 0.0286;  ///< N*m at the motor.
-  int encoder_counts = 4096;          ///< counts/rev at the motor (1024 lines x 4); 0 = exact.
-  double joint_damping = 5e-4;        ///< N*m*s/rad, viscous friction per joint (assumed).
-  double joint_coulomb = 0.01;        ///< N*m, Coulomb friction per joint (assumed).
+  double torque_constant = 0.0234;             ///< N*m/A, K_t.
+  std::string torque_limit = "stall";          ///< stall | continuous.
+  double stall_torque = 0.129;                 ///< N*m at the motor.
+  double continuous_torque = 0.0286;           ///< N*m at the motor.
+  int encoder_counts = 4096;    ///< counts/rev at the motor (1024 lines x 4); 0 = exact.
+  double joint_damping = 5e-4;  ///< N*m*s/rad, viscous friction per joint (assumed).
+  double joint_coulomb = 0.01;  ///< N*m, Coulomb friction per joint (assumed).
   std::vector<double> lower_limits{-1.0, -0.3, -0.5};  ///< rad, travel stops (assumed).
   std::vector<double> upper_limits{1.0, 1.2, 1.1};     ///< rad.
-  double stop_stiffness = 20;         ///< N*m/rad beyond a limit.
-  double stop_damping = 0.05;         ///< N*m*s/rad while on a stop.
-  std::vector<double> initial_angles{0.0, 0.0, 0.0};  ///< rad, theta(0).
-  std::vector<double> initial_rates{0.0, 0.0, 0.0};   ///< rad/s.
-  std::string user = "none";          ///< none | hand | velocity.
-  std::vector<double> user_axis{0.0, 0.0, 1.0};  ///< unit, world: velocity-source direction.
-  double user_stiffness = 2e4;        ///< N/m, velocity-source grip.
-  double user_damping = 20;           ///< N*s/m.
-  double hand_mass = 0.1;             ///< kg.
-  double hand_contact_stiffness = 800;  ///< N/m.
-  double hand_contact_damping = 4;    ///< N*s/m.
-  double hand_drive_stiffness = 60;   ///< N/m.
-  double hand_drive_damping = 3;      ///< N*s/m.
-  std::vector<double> hand_target{0.0, 0.0, 0.0};  ///< m, world.
+  double stop_stiffness = 20;                          ///< N*m/rad beyond a limit.
+  double stop_damping = 0.05;                          ///< N*m*s/rad while on a stop.
+  std::vector<double> initial_angles{0.0, 0.0, 0.0};   ///< rad, theta(0).
+  std::vector<double> initial_rates{0.0, 0.0, 0.0};    ///< rad/s.
+  std::string user = "none";                           ///< none | hand | velocity.
+  std::vector<double> user_axis{0.0, 0.0, 1.0};        ///< unit, world: velocity-source direction.
+  double user_stiffness = 2e4;                         ///< N/m, velocity-source grip.
+  double user_damping = 20;                            ///< N*s/m.
+  double hand_mass = 0.1;                              ///< kg.
+  double hand_contact_stiffness = 800;                 ///< N/m.
+  double hand_contact_damping = 4;                     ///< N*s/m.
+  double hand_drive_stiffness = 60;                    ///< N/m.
+  double hand_drive_damping = 3;                       ///< N*s/m.
+  std::vector<double> hand_target{0.0, 0.0, 0.0};      ///< m, world.
 
   template <class A>
   void Serialize(A* a);

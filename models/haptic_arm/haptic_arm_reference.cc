@@ -6,10 +6,10 @@
 #include <fmt/format.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <variant>
 #include <vector>
-#include <Eigen/Geometry>
 
 #include "models/engine_dynamics.h"
 
@@ -122,18 +122,17 @@ class HapticArmReferencePlant : public Plant {
     const Eigen::Vector3d th = x.head<3>(), dth = x.tail<3>();
     Eigen::Matrix3d m = HapticArmMass(dyn_, th);
     m.diagonal() += armature_;
-    Eigen::Vector3d rhs =
-        tau - HapticArmCoriolis(dyn_, th, dth) * dth - HapticArmGravity(dyn_, th);
+    Eigen::Vector3d rhs = tau - HapticArmCoriolis(dyn_, th, dth) * dth - HapticArmGravity(dyn_, th);
     // The travel stops, evaluated at every RK4 stage (a stiff spring held over the step
     // would make the reference first order): pushing only, as JointTravelStop.
     for (int j = 0; j < 3; ++j) {
       const double q = th[j], v = dth[j];
       if (q > p_.upper_limits[j]) {
-        rhs[j] += std::min(0.0, -p_.stop_stiffness * (q - p_.upper_limits[j]) -
-                                    p_.stop_damping * v);
+        rhs[j] +=
+            std::min(0.0, -p_.stop_stiffness * (q - p_.upper_limits[j]) - p_.stop_damping * v);
       } else if (q < p_.lower_limits[j]) {
-        rhs[j] += std::max(0.0, -p_.stop_stiffness * (q - p_.lower_limits[j]) -
-                                    p_.stop_damping * v);
+        rhs[j] +=
+            std::max(0.0, -p_.stop_stiffness * (q - p_.lower_limits[j]) - p_.stop_damping * v);
       }
     }
     Vec6 d;
@@ -160,9 +159,8 @@ std::unique_ptr<Dynamics> MakeHapticArmReference(const HapticArmModelParams& p,
   // The plant integrates the travel stops itself (at every RK4 stage); the shared force
   // elements apply the rest (friction, the tip force, the user).
   ModelSpec without_stops = spec;
-  std::erase_if(without_stops.forces, [](const ForceElement& f) {
-    return std::holds_alternative<JointTravelStop>(f);
-  });
+  std::erase_if(without_stops.forces,
+                [](const ForceElement& f) { return std::holds_alternative<JointTravelStop>(f); });
   return std::make_unique<EngineDynamics>(without_stops, MakeHapticArmReferencePlant(p, step));
 }
 

@@ -4,9 +4,8 @@
 // joint armature exactly they refuse a nonzero one (models/engines.h), and the rotor inertia is
 // the only armature this model has (the published inertias are made rigid without one).
 
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <string>
 
@@ -22,9 +21,9 @@ struct Errors {
 };
 
 Errors MaxError(const std::string& engine, const std::string& h) {
-  const Scenario s = LoadScenario(
-      std::string(LB_SOURCE_DIR) + "/bench/scenarios/haptic_arm_open_loop.toml",
-      {"physics.step=" + h, "model.params.rotor_inertia=0.0"});
+  const Scenario s =
+      LoadScenario(std::string(LB_SOURCE_DIR) + "/bench/scenarios/haptic_arm_open_loop.toml",
+                   {"physics.step=" + h, "model.params.rotor_inertia=0.0"});
   const RunResult e = RunScenario(s, engine);
   const RunResult r = RunScenario(s, "reference");
   REQUIRE_FALSE(e.diverged);
@@ -36,8 +35,8 @@ Errors MaxError(const std::string& engine, const std::string& h) {
     REQUIRE(ei >= 0);
     REQUIRE(ri >= 0);
     for (size_t k = 0; k < e.recording.rows(); ++k) {
-      out.angle = std::max(out.angle,
-                           std::abs(e.recording.columns[ei][k] - r.recording.columns[ri][k]));
+      out.angle =
+          std::max(out.angle, std::abs(e.recording.columns[ei][k] - r.recording.columns[ri][k]));
     }
   }
   const int gi = e.recording.Find("x/parallelogram/gap");

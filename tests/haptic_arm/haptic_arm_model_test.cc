@@ -3,9 +3,8 @@
 // body poses equal the spec's kinematics; the reference conserves energy with friction off;
 // the apparent tip mass; parameter sets; bad input names the key.
 
-#include <catch2/catch.hpp>
-
 #include <Eigen/Dense>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
 #include <string>
@@ -77,8 +76,7 @@ std::vector<Eigen::Vector3d> Workspace(const HapticArmModelParams& p, int count)
   return out;
 }
 
-TEST_CASE("haptic_arm: the spec's closed chain has the closed-form mass matrix",
-          "[haptic_arm]") {
+TEST_CASE("haptic_arm: the spec's closed chain has the closed-form mass matrix", "[haptic_arm]") {
   for (const char* set : {"cavusoglu_1_5", "scaled_1_0"}) {
     const HapticArmModelParams p = Params(std::string("parameter_set = \"") + set + "\"");
     const ModelSpec spec = BuildHapticArmSpec(p);
@@ -147,8 +145,8 @@ TEST_CASE("haptic_arm: the spec's tip is the closed-form tip, the world origin a
   REQUIRE(spec.points.size() == 1);
   const PointSpec& tip = spec.points[0];
   CHECK(tip.name == "tip");
-  CHECK(ForwardKinematics(spec, TreeQ(Eigen::Vector3d::Zero()))[tip.body].Apply(tip.point).norm()
-        < 1e-15);
+  CHECK(ForwardKinematics(spec, TreeQ(Eigen::Vector3d::Zero()))[tip.body].Apply(tip.point).norm() <
+        1e-15);
   const HapticArmParams d = HapticArmDynamicsParams(p);
   for (const Eigen::Vector3d& th : Workspace(p, 100)) {
     const Eigen::VectorXd q = TreeQ(th);
@@ -217,7 +215,7 @@ TEST_CASE("haptic_arm: the reference conserves energy with friction and actuator
     worst_gap = std::max(worst_gap, ClosureGaps(spec, q)[0]);
   }
   INFO("energy drift " << worst << " J of kinetic energy " << k0 << " J; deepest on a stop "
-                           << deepest << " rad");
+                       << deepest << " rad");
   CHECK(deepest > 0);  // the forearm falls onto a stop and bounces
   CHECK(worst < 1e-9 * k0);
   CHECK(worst_gap < 1e-15);  // the reference lives on the manifold
