@@ -332,3 +332,56 @@ TEST_CASE("haptic_arm: bad input is a ConfigError naming model.params.<key>", "[
 
 }  // namespace
 }  // namespace lb
+
+namespace lb {
+namespace {
+
+TEST_CASE("haptic_arm: the simulated users are declared at the tip", "[haptic_arm]") {
+  {
+    const HapticArmModelParams p = Params("user = \"velocity\"\ninitial_angles = [0.1, 0.2, 0.3]");
+    const ModelSpec spec = BuildHapticArmSpec(p);
+    const PointCoupling* user = nullptr;
+    for (const ForceElement& f : spec.forces) {
+      if (const auto* c = std::get_if<PointCoupling>(&f)) user = c;
+    }
+    REQUIRE(user != nullptr);
+    CHECK(user->name == "user");
+    CHECK(user->body == 3);
+    CHECK(user->disturbance == "w/user/displacement");
+    CHECK(user->stiffness == 2e4);
+    CHECK(user->damping == 20);
+    CHECK((user->axis - Eigen::Vector3d::UnitZ()).norm() == 0);
+    // The anchor is the tip's initial position: no force at w = 0.
+    const Eigen::Vector3d th(0.1, 0.2, 0.3);
+    const Eigen::Vector3d tip = ForwardKinematics(spec, TreeQ(th))[3].Apply(user->point);
+    CHECK((user->anchor - tip).norm() < 1e-15);
+    const std::vector<ModelMetric> metrics = HapticArmUserEnergyMetrics(p);
+    REQUIRE(metrics.size() == 1);
+    CHECK(metrics[0].name == "user.energy_per_cycle");
+    CHECK(metrics[0].kind == "energy_per_cycle");
+    CHECK(metrics[0].channel == "x/user/power");
+  }
+  {
+    const HapticArmModelParams p = Params("user = \"hand\"\nhand_target = [0.0, 0.0, 0.02]");
+    const ModelSpec spec = BuildHapticArmSpec(p);
+    const HandModel* hand = nullptr;
+    for (const ForceElement& f : spec.forces) {
+      if (const auto* h = std::get_if<HandModel>(&f)) hand = h;
+    }
+    REQUIRE(hand != nullptr);
+    CHECK(hand->name == "hand");
+    CHECK(hand->mass == 0.1);
+    CHECK(hand->contact_stiffness == 800);
+    CHECK(hand->drive_stiffness == 60);
+    CHECK(hand->target.z() == 0.02);
+    CHECK(HapticArmUserEnergyMetrics(p).empty());
+  }
+  const ModelSpec none = BuildHapticArmSpec(Params());
+  for (const ForceElement& f : none.forces) {
+    CHECK_FALSE(std::holds_alternative<PointCoupling>(f));
+    CHECK_FALSE(std::holds_alternative<HandModel>(f));
+  }
+}
+
+}  // namespace
+}  // namespace lb
