@@ -30,6 +30,30 @@ bool PidParams::CheckOneForm(const TomlReader& a) {
   return !parallel.empty();
 }
 
+std::vector<int> Pid::ResolveFeedforward(const ControllerSetup& setup, size_t loops) const {
+  std::vector<int> index(loops, -1);
+  const std::vector<std::string>& ff = params_.feedforward;
+  if (ff.empty()) return index;
+  if (ff.size() != loops) {
+    throw ConfigError(fmt::format(
+        "controller.params.feedforward: {} channel(s) given for {} loop(s); give one "
+        "measurement channel per loop (\"\" = none)",
+        ff.size(), loops));
+  }
+  for (size_t i = 0; i < loops; ++i) {
+    if (ff[i].empty()) continue;
+    index[i] = setup.measurements.Find(ff[i]);
+    if (index[i] < 0) {
+      throw ConfigError(fmt::format(
+          "controller 'pid': controller.params.feedforward[{}] = '{}': no such measurement "
+          "channel; measurement channels: {}",
+          i, ff[i],
+          setup.measurements.empty() ? std::string("(none)") : setup.measurements.Names()));
+    }
+  }
+  return index;
+}
+
 void Pid::Configure(const ControllerSetup& setup) {
   if (!(setup.period > 0)) {
     throw ConfigError(
@@ -59,10 +83,13 @@ void Pid::Configure(const ControllerSetup& setup) {
                  : params_.anti_windup == "none"   ? AntiWindup::kNone
                                                    : AntiWindup::kBackCalculation;
 
+  const std::vector<int> feedforward = ResolveFeedforward(setup, m);
+
   loops_.assign(m, Loop{});
   for (size_t i = 0; i < m; ++i) {
     Loop& l = loops_[i];
     l.index = index[i];
+    l.feedforward = feedforward[i];
     // Both forms reduce to gains (K, K/T_i, K T_d) and the times T_i, T_d.
     double gain_p, gain_i, gain_d, t_i, t_d;
     if (parallel) {
@@ -135,7 +162,8 @@ void Pid::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
     if (first_) l.prev_dy = dy;
     l.derivative = l.ad * l.derivative + l.bd * (dy - l.prev_dy);
     l.prev_dy = dy;
-    const double v = l.kp * (l.b * rk - yk) + l.integral + l.derivative;
+    double v = l.kp * (l.b * rk - yk) + l.integral + l.derivative;
+    if (l.feedforward >= 0) v += y[l.feedforward];
     const double us = Saturate(v, l.lo, l.hi);
     u[l.index.u] = us;
     // Integral by forward Euler: the term used at k+1 includes e(k).

@@ -35,6 +35,9 @@ struct PidParams {
   std::string anti_windup = "back_calculation";  ///< back_calculation | clamping | none.
   std::vector<double> tt{0.0};  ///< Tracking time T_t (s); 0 = sqrt(T_i T_d), or T_i if T_d = 0.
   std::vector<LoopChannels> loops;  ///< Explicit loops; empty = auto-pairing (loops.h).
+  /// Feedforward measurement per loop, added to the loop's output before saturation
+  /// (command unit, e.g. y/joint1/gravity_torque in N*m); "" = none; empty = none anywhere.
+  std::vector<std::string> feedforward;
 
   /// True if the parallel form (kp, ki, kd) is used.
   bool Parallel() const { return !kp.empty() || !ki.empty() || !kd.empty(); }
@@ -94,6 +97,11 @@ struct PidParams {
     a->Visit("loops", &loops, "-",
              "explicit loops {measurement, reference, command}; empty = "
              "one loop per command, paired by element");
+    a->Visit("feedforward", &feedforward, "-",
+             "feedforward measurement channel per loop (\"\" = none), in the command's unit, "
+             "added to the loop's output before saturation: u = sat(PID + y_ff), e.g. "
+             "y/joint1/gravity_torque for gravity compensation; a single string for a single "
+             "loop, an array with one entry per loop otherwise; [] = none");
   }
 
  private:
@@ -104,7 +112,8 @@ struct PidParams {
 /// Decentralized PID: for each loop, with e = r - y,
 ///   u = K [ (b r - y) + (1/T_i) ∫ e dt + T_d d(c r - y)/dt ],
 /// derivative filtered by T_d/N (backward difference), integral by forward Euler at the
-/// controller period, output saturated to [u_min, u_max] with anti-windup.
+/// controller period, plus the optional feedforward measurement y_ff (u = PID + y_ff, so the
+/// anti-windup sees the total), output saturated to [u_min, u_max] with anti-windup.
 class Pid : public Controller {
  public:
   explicit Pid(PidParams params) : params_(std::move(params)) {}
@@ -120,9 +129,14 @@ class Pid : public Controller {
  private:
   enum class AntiWindup { kBackCalculation, kClamping, kNone };
 
+  /// Index in y of each loop's feedforward channel (-1 = none); throws ConfigError listing
+  /// the measurements for an unknown name or a wrong count.
+  std::vector<int> ResolveFeedforward(const ControllerSetup& setup, size_t loops) const;
+
   /// Coefficients (fixed at Configure) and state (cleared by Reset) of one loop.
   struct Loop {
     LoopIndex index;
+    int feedforward = -1;  ///< Index of the feedforward measurement in y; -1 = none.
     double kp = 0;  ///< Proportional gain K.
     double bi = 0;  ///< Integral increment per unit error, K T_s / T_i.
     double br = 0;  ///< Back-calculation gain min(1, T_s / T_t).

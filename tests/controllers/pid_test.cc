@@ -239,3 +239,84 @@ TEST_CASE("pid: Reset clears integrator, filter and past samples", "[pid]") {
 
 }  // namespace
 }  // namespace lb
+
+namespace lb {
+namespace {
+
+/// Two joint loops plus gravity-torque measurements y/joint<i>/gravity_torque.
+ControllerSetup GravitySetup(double period) {
+  ControllerSetup s = test::JointSetup(period, 2);
+  s.measurements.Add(test::Ch("y/joint1/gravity_torque", "N*m"));
+  s.measurements.Add(test::Ch("y/joint2/gravity_torque", "N*m"));
+  return s;
+}
+
+TEST_CASE("pid: feedforward adds the channel's value to the output before saturation",
+          "[pid]") {
+  const std::string gains = "kp = 0.9\nkd = 0.05\nki = 0.4\ntt = 0.1\n";
+  test::Driver plain(std::make_unique<Pid>(test::ReadParams<PidParams>(gains)),
+                     GravitySetup(0.001));
+  test::Driver fed(std::make_unique<Pid>(test::ReadParams<PidParams>(
+                       gains + "feedforward = [\"y/joint2/gravity_torque\", \"\"]\n")),
+                   GravitySetup(0.001));
+  std::mt19937 gen(7);
+  std::uniform_real_distribution<double> dist(-1, 1);
+  for (int k = 0; k < 300; ++k) {
+    Eigen::Vector4d y;
+    y << dist(gen), dist(gen), dist(gen), dist(gen);
+    const Eigen::Vector2d r(dist(gen), dist(gen));
+    plain.y() = y;
+    plain.r() = r;
+    fed.y() = y;
+    fed.r() = r;
+    const Eigen::VectorXd up = plain.StepVectors();
+    const Eigen::VectorXd uf = fed.StepVectors();
+    // Loop 0 gets y/joint2/gravity_torque (y[3]); loop 1 has none.
+    REQUIRE(uf[0] - up[0] == Approx(y[3]).margin(1e-12));
+    REQUIRE(uf[1] == up[1]);
+  }
+}
+
+TEST_CASE("pid: the saturation and anti-windup see PID + feedforward", "[pid]") {
+  ControllerSetup s = GravitySetup(0.01);
+  test::Driver d(std::make_unique<Pid>(test::ReadParams<PidParams>(
+                     "k = 1\nti = 0.1\nu_max = 1\nu_min = -1\nanti_windup = \"clamping\"\n"
+                     "feedforward = [\"y/joint1/gravity_torque\", \"y/joint2/gravity_torque\"]\n")),
+                 s);
+  // Loop 0: PID part 0.5 plus feedforward 0.8 = 1.3 saturates at 1; with a positive error the
+  // clamping holds the integrator at 0.
+  d.r() << 0.5, 0;
+  d.y() << 0, 0, 0.8, -0.3;
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::VectorXd u = d.StepVectors();
+    REQUIRE(u[0] == 1);
+    REQUIRE(u[1] == Approx(-0.3).margin(1e-15));
+  }
+  REQUIRE(static_cast<Pid&>(d.controller()).integral(0) == 0);
+}
+
+TEST_CASE("pid: unknown feedforward channel or a wrong count is a ConfigError", "[pid]") {
+  using Catch::Matchers::Contains;
+  const auto make = [](const std::string& toml) {
+    test::Driver d(std::make_unique<Pid>(test::ReadParams<PidParams>(toml)), GravitySetup(0.01));
+  };
+  REQUIRE_THAT(ErrorOf([&] { make("feedforward = [\"y/joint1/gravity\", \"\"]\n"); }),
+               Contains("controller.params.feedforward[0]") && Contains("y/joint1/gravity") &&
+                   Contains("y/joint1/angle") && Contains("y/joint2/gravity_torque"));
+  REQUIRE_THAT(ErrorOf([&] { make("feedforward = \"y/joint1/gravity_torque\"\n"); }),
+               Contains("controller.params.feedforward") && Contains("2 loop"));
+  // A single string for a single loop.
+  test::Driver one(std::make_unique<Pid>(test::ReadParams<PidParams>(
+                       "k = 2\nfeedforward = \"y/joint1/gravity_torque\"\n")),
+                   [] {
+                     ControllerSetup s = test::JointSetup(0.01, 1);
+                     s.measurements.Add(test::Ch("y/joint1/gravity_torque", "N*m"));
+                     return s;
+                   }());
+  one.y() << 0.1, 0.25;
+  one.r() << 0.6;
+  REQUIRE(one.StepVectors()[0] == Approx(2 * 0.5 + 0.25));
+}
+
+}  // namespace
+}  // namespace lb
