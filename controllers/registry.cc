@@ -9,6 +9,7 @@
 #include "controllers/pid_velocity/pid_velocity.h"
 #include "controllers/relay/relay.h"
 #include "controllers/skyhook/skyhook.h"
+#include "controllers/task_pd/task_pd.h"
 #include "controllers/tdc/tdc.h"
 
 namespace lb {
@@ -31,6 +32,8 @@ std::vector<ControllerEntry> ControllerRegistry() {
           "relay", "decentralized relay with hysteresis, u = bias +- amplitude (relay feedback)"),
       MakeControllerEntry<Skyhook, SkyhookParams>(
           "skyhook", "skyhook (+ groundhook) damper force F = -c_sky v_body + c_ground v_wheel"),
+      MakeControllerEntry<TaskPd, TaskPdParams>(
+          "task_pd", "task-space PD on a point set-point through J^T, optional gravity torque"),
   };
 }
 

@@ -11,7 +11,11 @@
 /// A controller whose default channels are not on the arm (the suspension's `skyhook` reads
 /// y/body/velocity and commands u/actuator/force) runs on the second contract plant, the
 /// quarter car's channels (models/quarter_car/quarter_car.h); every test uses the first plant
-/// on which the controller's default table configures, and one of them must.
+/// on which the controller's default table configures, and one of them must. The third plant
+/// is the haptic arm's (models/haptic_arm): a task-space controller (`task_pd`) reads the tip
+/// position, the tip Jacobian and the gravity torques, and follows r/tip/x|y|z.
+
+#include <fmt/format.h>
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -66,6 +70,27 @@ ControllerSetup QuarterCarSetup() {
   return s;
 }
 
+/// The haptic arm's controller channels: joint angles, tip position y/tip/x|y|z, tip Jacobian
+/// y/tip/jacobian_<a>_joint<j>, gravity torques y/joint<j>/gravity_torque; tip references;
+/// joint torque commands.
+ControllerSetup HapticArmSetup() {
+  ControllerSetup s;
+  s.period = 0.001;
+  for (int j = 1; j <= 3; ++j) s.measurements.Add(Ch(fmt::format("y/joint{}/angle", j), "rad"));
+  for (const char* a : {"x", "y", "z"}) s.measurements.Add(Ch(std::string("y/tip/") + a, "m"));
+  for (const char* a : {"x", "y", "z"}) {
+    for (int j = 1; j <= 3; ++j) {
+      s.measurements.Add(Ch(fmt::format("y/tip/jacobian_{}_joint{}", a, j), "m/rad"));
+    }
+  }
+  for (int j = 1; j <= 3; ++j) {
+    s.measurements.Add(Ch(fmt::format("y/joint{}/gravity_torque", j), "N*m"));
+  }
+  for (const char* a : {"x", "y", "z"}) s.references.Add(Ch(std::string("r/tip/") + a, "m"));
+  for (int j = 1; j <= 3; ++j) s.commands.Add(Ch(fmt::format("u/joint{}/torque", j), "N*m"));
+  return s;
+}
+
 /// The default table of `e`, with explicit loops if the controller has a `loops` key.
 toml::table Params(const ControllerEntry& e, bool explicit_loops) {
   toml::table t = e.expand(nullptr, "controller.params", "(contract)");
@@ -102,9 +127,10 @@ std::vector<double> Run(Controller* c, const ControllerSetup& s, int n) {
 }
 
 /// The first contract plant on which `e`'s default table configures (the arm, else the quarter
-/// car); the arm if none does (the tests then fail there, naming the controller).
+/// car, else the haptic arm); the arm if none does (the tests then fail there, naming the
+/// controller).
 ControllerSetup SetupFor(const ControllerEntry& e) {
-  for (const ControllerSetup& s : {TwoJointSetup(), QuarterCarSetup()}) {
+  for (const ControllerSetup& s : {TwoJointSetup(), QuarterCarSetup(), HapticArmSetup()}) {
     try {
       e.make(Params(e, false))->Configure(s);
       return s;
