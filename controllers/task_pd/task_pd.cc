@@ -47,30 +47,30 @@ void TaskPd::Configure(const ControllerSetup& setup) {
         "controller.params.position: {} channels given; give 1 to 3 (one per task axis)", n));
   }
   if (params_.reference.size() != n) {
-    throw ConfigError(fmt::format(
-        "controller.params.reference: {} channels for {} position channels; give one "
-        "reference per axis",
-        params_.reference.size(), n));
+    throw ConfigError(
+        fmt::format("controller.params.reference: {} channels for {} position channels; give one "
+                    "reference per axis",
+                    params_.reference.size(), n));
   }
   position_.assign(n, -1);
   reference_.assign(n, -1);
   for (size_t a = 0; a < n; ++a) {
-    position_[a] = Require(setup.measurements, params_.position[a],
-                           fmt::format("position[{}]", a), "measurement");
-    reference_[a] = Require(setup.references, params_.reference[a],
-                            fmt::format("reference[{}]", a), "reference");
+    position_[a] = Require(setup.measurements, params_.position[a], fmt::format("position[{}]", a),
+                           "measurement");
+    reference_[a] = Require(setup.references, params_.reference[a], fmt::format("reference[{}]", a),
+                            "reference");
   }
   command_.clear();
   if (params_.commands.empty()) {
     for (int i = 0; i < setup.commands.size(); ++i) command_.push_back(i);
   } else {
     for (size_t c = 0; c < params_.commands.size(); ++c) {
-      const int i = Require(setup.commands, params_.commands[c], fmt::format("commands[{}]", c),
-                            "command");
+      const int i =
+          Require(setup.commands, params_.commands[c], fmt::format("commands[{}]", c), "command");
       for (int j : command_) {
         if (j == i) {
-          throw ConfigError(fmt::format("controller.params.commands: '{}' is listed twice",
-                                        params_.commands[c]));
+          throw ConfigError(
+              fmt::format("controller.params.commands: '{}' is listed twice", params_.commands[c]));
         }
       }
       command_.push_back(i);

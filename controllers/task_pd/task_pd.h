@@ -24,9 +24,9 @@ struct TaskPdParams {
   /// Jacobian channel prefix: element (axis a, command element E) is <prefix>_<a>_<E> (m/rad or
   /// m/m), a = quantity of the position channel; "" = identity (commands are the forces).
   std::string jacobian = "y/tip/jacobian";
-  std::vector<double> kp{200.0};  ///< Stiffness per axis (N/m): one value or one per axis.
-  std::vector<double> kd{2.0};    ///< Damping per axis (N*s/m): one value or one per axis.
-  double velocity_filter = 0;     ///< Low-pass time constant of the velocity (s); 0 = none.
+  std::vector<double> kp{200.0};      ///< Stiffness per axis (N/m): one value or one per axis.
+  std::vector<double> kd{2.0};        ///< Damping per axis (N*s/m): one value or one per axis.
+  double velocity_filter = 0;         ///< Low-pass time constant of the velocity (s); 0 = none.
   bool gravity_compensation = false;  ///< Adds y/<E>/gravity_torque to each command u/<E>/*.
   double force_limit = kInf;          ///< Limit on |F| (N), the Euclidean norm; inf = none.
   std::vector<std::string> commands;  ///< Command channels driven; empty = every command.
@@ -41,8 +41,7 @@ struct TaskPdParams {
              "Jacobian channel prefix: reads <prefix>_<a>_<E> for axis a (the quantity of the "
              "position channel, e.g. x) and command u/<E>/<q>; \"\" = identity: the commands "
              "are the force components along the axes (as many commands as axes)");
-    a->Visit("kp", &kp, "N/m", "task-space stiffness, one value or one per axis",
-             NonNegative());
+    a->Visit("kp", &kp, "N/m", "task-space stiffness, one value or one per axis", NonNegative());
     a->Visit("kd", &kd, "N*s/m",
              "task-space damping on the backward-difference velocity, one value or one per "
              "axis",

@@ -73,8 +73,7 @@ TEST_CASE("task_pd: tau = J^T kp (r - x) against a hand computation", "[task_pd]
   REQUIRE(c.force(2) == Approx(-3));
 }
 
-TEST_CASE("task_pd: the damping acts on the backward difference of the position",
-          "[task_pd]") {
+TEST_CASE("task_pd: the damping acts on the backward difference of the position", "[task_pd]") {
   const double h = 0.002, kd = 3;
   Driver d = MakeTaskPd("kp = 0\nkd = 3\n", h);
   // Identity Jacobian: u = F.
@@ -95,8 +94,7 @@ TEST_CASE("task_pd: the damping acts on the backward difference of the position"
   }
 }
 
-TEST_CASE("task_pd: the velocity filter is a first-order lag of time constant tau",
-          "[task_pd]") {
+TEST_CASE("task_pd: the velocity filter is a first-order lag of time constant tau", "[task_pd]") {
   const double h = 0.001, tau = 0.02, kd = 2, speed = 0.1;
   Driver d = MakeTaskPd("kp = 0\nkd = 2\nvelocity_filter = 0.02\n", h);
   for (int a = 0; a < 3; ++a) d.y()[3 + 3 * a + a] = 1;
@@ -202,13 +200,13 @@ TEST_CASE("task_pd: bad channel names are ConfigErrors listing what exists", "[t
   ControllerSetup no_gravity = s;
   no_gravity.measurements = SignalLayout();
   for (int i = 0; i < 12; ++i) no_gravity.measurements.Add(s.measurements[i]);
-  REQUIRE_THAT(ErrorOf([&] {
-                 Driver d(std::make_unique<TaskPd>(
-                              ReadParams<TaskPdParams>("gravity_compensation = true\n")),
-                          no_gravity);
-               }),
-               Contains("controller.params.gravity_compensation") &&
-                   Contains("y/joint1/gravity_torque"));
+  REQUIRE_THAT(
+      ErrorOf([&] {
+        Driver d(
+            std::make_unique<TaskPd>(ReadParams<TaskPdParams>("gravity_compensation = true\n")),
+            no_gravity);
+      }),
+      Contains("controller.params.gravity_compensation") && Contains("y/joint1/gravity_torque"));
   REQUIRE_THAT(ErrorOf([] { ReadParams<TaskPdParams>("kd = -1\n"); }),
                Contains("controller.params.kd"));
 }
