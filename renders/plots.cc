@@ -313,7 +313,7 @@ Figure XyFigure(const XyPlot& plot, const std::string& id, const PlotOptions& o)
     }
     FigureSeries s;
     s.label = xy.label;
-    s.colour = PaletteColor(static_cast<int>(i));
+    s.colour = PaletteColor(xy.colour >= 0 ? xy.colour : static_cast<int>(i));
     s.dashed = xy.dashed;
     s.markers = xy.markers;
     s.segments = Segments(xy.x.size(), x, y, o.max_points);

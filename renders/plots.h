@@ -47,6 +47,9 @@ struct XySeries {
   bool dashed = false;   ///< Dashed and thinner (references, targets, limits); else solid.
   bool markers = false;  ///< Small dots at the samples (raw, sparse data) instead of a line;
                          ///< takes precedence over `dashed`.
+  /// Palette index of the colour (PaletteColor); -1 = the series' position. Two series with
+  /// the same index draw a line with markers in one colour.
+  int colour = -1;
 };
 
 /// A plot of arbitrary XY series on one pair of axes (phase planes, comparisons, design

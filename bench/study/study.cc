@@ -277,6 +277,7 @@ std::vector<StudyRow> RowsOf(const Study& study, const std::vector<Condition>& p
 
 StudyResult RunStudy(const StudyOptions& opt) {
   const Study study = LoadStudy(opt.study_path);
+  if (study.layout == "sweep") return RunSweepStudy(study, opt);
   std::mutex print_mutex;
   const auto say = [&](const std::string& line) {
     if (opt.quiet) return;

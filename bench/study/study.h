@@ -120,6 +120,72 @@ struct StudyCase {
   }
 };
 
+/// The `[sweep]` table of layout = "sweep": one scenario key and the values it takes (the
+/// table's rows and the plots' x axis).
+struct StudySweep {
+  /// Scenario key path, TOML dotted-key syntax (controller.params.stiffness,
+  /// model.params.encoder_counts, references."r/cart/position".final); applied like `--set`.
+  /// Unlike a grid axis it may be a controller key: a sweep runs the scenario's own controller.
+  std::string key;
+  std::vector<double> values;  ///< Values (the key's unit), in table order.
+  std::string label;           ///< Name of the parameter for headers and plots; "" = last part.
+  std::string unit;            ///< Its unit for headers and plots, e.g. "N/m"; "" = none.
+  bool log_x = false;          ///< Logarithmic parameter axis in the plots (values > 0).
+
+  template <class A>
+  void Serialize(A* a) {
+    if constexpr (requires { a->Require("key"); }) {
+      a->Require("key");
+      a->Require("values");
+    }
+    a->Visit("key", &key, "-",
+             "scenario key path swept, e.g. controller.params.stiffness (applied like --set)");
+    a->Visit("values", &values, "SI", "values of the key, one table row each");
+    a->Visit("label", &label, "-", "parameter name in headers and plots; \"\" = the key's last part");
+    a->Visit("unit", &unit, "-", "parameter unit in headers and plots, e.g. \"N/m\"");
+    a->Visit("log_x", &log_x, "-", "logarithmic parameter axis in the plots (values > 0)");
+  }
+  void Validate() const;
+};
+
+/// One `[[cases]]` entry of layout = "sweep": scenario overrides that make one curve.
+struct StudySweepCase {
+  std::string label;             ///< Column and curve name, and folder name; unique.
+  std::vector<std::string> set;  ///< Overrides "key.path=value" (as --set) of this case.
+  std::string scenario;          ///< Its own base scenario; "" = the study's `scenario`.
+
+  template <class A>
+  void Serialize(A* a) {
+    if constexpr (requires { a->Require("label"); }) a->Require("label");
+    a->Visit("label", &label, "-", "name of the case: table columns, plot curve and folder");
+    a->Visit("set", &set, "-",
+             "scenario overrides \"key.path=value\" of the case (as --set), e.g. "
+             "[\"model.params.encoder_counts=0\"]");
+    a->Visit("scenario", &scenario, "-",
+             "the case's base scenario (relative to the study file); \"\" = the study's");
+  }
+};
+
+/// One `[[lines]]` entry of layout = "sweep": a vertical reference line at a parameter value,
+/// drawn dashed in every metric's plot (e.g. a stability bound).
+struct StudyLine {
+  std::string label;       ///< Legend text, e.g. "passivity bound K = 2b/T".
+  std::string case_label;  ///< Key `case`: the case it belongs to (its colour); "" = all.
+  double value = 0;        ///< Parameter value (the sweep key's unit).
+
+  template <class A>
+  void Serialize(A* a) {
+    if constexpr (requires { a->Require("value"); }) {
+      a->Require("label");
+      a->Require("value");
+    }
+    a->Visit("label", &label, "-", "legend text of the line");
+    a->Visit("case", &case_label, "-",
+             "label of the case the line belongs to (drawn in its colour); \"\" = every case");
+    a->Visit("value", &value, "SI", "parameter value of the vertical line (the sweep's unit)");
+  }
+};
+
 /// A study file, read strictly (unknown key = ConfigError with file:line:col). Paths are
 /// relative to the study file; LoadStudy resolves them.
 struct Study {
@@ -150,7 +216,8 @@ struct Study {
   std::vector<StudyAxis> axes;
   std::vector<StudyCase> cases;  ///< Empty: the one base `scenario`.
 
-  /// "step" (Table 5 of Yakub et al.) or "metrics" (Tables 3-4 of Senthilkumar 2012).
+  /// "step" (Table 5 of Yakub et al.), "metrics" (Tables 3-4 of Senthilkumar 2012) or "sweep"
+  /// (metrics against one swept parameter, one curve per case).
   std::string layout = "step";
   // metrics layout
   std::vector<std::string> metrics;        ///< summary.json keys, e.g. body.peak_acceleration.
@@ -160,6 +227,11 @@ struct Study {
   std::string baseline;                    ///< Controller label of the % reduction; "" none.
   std::vector<std::string> plot_channels;  ///< Overlay plots per condition.
   bool render = false;                     ///< videos/<condition>.mp4.
+  // sweep layout (also `metrics`, `metric_labels`, `metric_scales`, `metric_units`)
+  StudySweep sweep;                         ///< The swept parameter.
+  std::vector<StudySweepCase> sweep_cases;  ///< Key `cases`; empty = one case "base".
+  std::vector<StudyLine> lines;             ///< Vertical reference lines in the plots.
+  bool zero_line = false;                   ///< A horizontal line at metric = 0 in the plots.
 
   /// The label, scale and unit (given, else "") of metric i.
   std::string MetricLabel(size_t i) const;
@@ -175,13 +247,18 @@ struct Study {
 
   template <class A>
   void Serialize(A* a) {
-    if constexpr (requires { a->Require("controllers"); }) a->Require("controllers");
     a->Visit("name", &name, "-", "study name and output folder (default: the file name)");
     a->Visit("description", &description, "-", "what the study reproduces");
-    a->VisitEnum("layout", &layout, {"step", "metrics"},
+    a->VisitEnum("layout", &layout, {"step", "metrics", "sweep"},
                  "step: overshoot, settling time, E_ss of a reference step per row; metrics: "
                  "summary.json metrics as rows, controllers as columns, % reduction against "
-                 "`baseline`");
+                 "`baseline`; sweep: summary.json metrics against one swept parameter, one "
+                 "curve per case");
+    if (layout == "sweep") {
+      SerializeSweep(a);
+      return;
+    }
+    if constexpr (requires { a->Require("controllers"); }) a->Require("controllers");
     a->Visit("scenario", &scenario, "-",
              "base scenario (relative to the study file); [controller] replaced; with [[cases]] "
              "optional: the nominal base the controllers are tuned on (default: the first "
@@ -235,6 +312,35 @@ struct Study {
              "grid cases {label, scenario, title}: a base scenario each (slowest dimension)");
   }
   void Validate() const;
+
+ private:
+  void ValidateSweep() const;
+  /// The keys of layout = "sweep" (no controllers, axes or step keys).
+  template <class A>
+  void SerializeSweep(A* a) {
+    if constexpr (requires { a->Require("sweep"); }) {
+      a->Require("scenario");
+      a->Require("sweep");
+      a->Require("metrics");
+    }
+    a->Visit("scenario", &scenario, "-",
+             "base scenario (relative to the study file), run with its own [controller]");
+    a->Visit("sweep", &sweep, "-", "the swept parameter {key, values, label, unit, log_x}");
+    a->Visit("metrics", &metrics, "-",
+             "summary.json metrics tabulated against the parameter, one plot each, e.g. "
+             "[\"user.energy_per_cycle\"]");
+    a->Visit("metric_labels", &metric_labels, "-", "label per metric; [] = the metric names");
+    a->Visit("metric_scales", &metric_scales, "-",
+             "display unit per SI unit per metric (table.md, plots); [] = 1");
+    a->Visit("metric_units", &metric_units, "-",
+             "display unit per metric; [] or \"\" = summary.json's unit");
+    a->Visit("cases", &sweep_cases, "-",
+             "cases {label, set, scenario}: one table column per metric and one curve each; "
+             "[] = the base scenario alone");
+    a->Visit("lines", &lines, "-",
+             "vertical reference lines {label, case, value} drawn dashed in every plot");
+    a->Visit("zero_line", &zero_line, "-", "a horizontal dashed line at metric = 0 in the plots");
+  }
 };
 
 /// Reads a study file strictly, resolves its paths against the file's directory, fills the

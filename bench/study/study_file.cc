@@ -175,7 +175,127 @@ void StudyAxis::Validate() const {
   }
 }
 
+namespace {
+
+/// The metric list of the metrics and sweep layouts: non-empty, unique <element>.<metric>
+/// names, labels/scales/units one per metric (or none), a scale other than 1 with its unit.
+void ValidateMetricList(const Study& s) {
+  const std::vector<std::string>& metrics = s.metrics;
+  if (metrics.empty()) {
+    throw KeyError("metrics", "metrics: give at least one summary.json metric, e.g. "
+                              "[\"body.peak_acceleration\"]");
+  }
+  std::set<std::string> seen;
+  for (const std::string& m : metrics) {
+    const size_t dot = m.find('.');
+    if (dot == std::string::npos || dot == 0 || dot + 1 == m.size()) {
+      throw KeyError("metrics", fmt::format("metrics: '{}' is not a summary.json metric name "
+                                            "<element>.<metric> (e.g. body.peak_acceleration)",
+                                            m));
+    }
+    if (!seen.insert(m).second) {
+      throw KeyError("metrics", fmt::format("metrics: '{}' appears twice", m));
+    }
+  }
+  const auto same_size = [&](const char* key, size_t n) {
+    if (n != 0 && n != metrics.size()) {
+      throw KeyError(key, fmt::format("{} has {} entries but metrics has {}; give one per "
+                                      "metric (or none)",
+                                      key, n, metrics.size()));
+    }
+  };
+  same_size("metric_labels", s.metric_labels.size());
+  same_size("metric_scales", s.metric_scales.size());
+  same_size("metric_units", s.metric_units.size());
+  for (size_t i = 0; i < s.metric_scales.size(); ++i) {
+    if (!(std::isfinite(s.metric_scales[i]) && s.metric_scales[i] > 0)) {
+      throw KeyError("metric_scales",
+                     fmt::format("metric_scales[{}] = {}: expected a finite number > 0", i,
+                                 s.metric_scales[i]));
+    }
+    if (s.metric_scales[i] != 1 && s.MetricUnitGiven(i).empty()) {
+      throw KeyError("metric_scales",
+                     fmt::format("metric_scales[{}] = {:g} changes the unit of '{}': give "
+                                 "its display unit in metric_units",
+                                 i, s.metric_scales[i], metrics[i]));
+    }
+  }
+}
+
+}  // namespace
+
+void StudySweep::Validate() const {
+  const std::string norm = NormalizeKeyPath(key);  // checks the key's syntax
+  if (norm.empty()) throw KeyError("key", "key: must not be empty");
+  if (values.empty()) throw KeyError("values", "values: give at least one value");
+  std::set<std::string> seen;
+  for (size_t i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) {
+      throw KeyError("values", fmt::format("values[{}] = {}: expected a finite number", i,
+                                           values[i]));
+    }
+    if (log_x && !(values[i] > 0)) {
+      throw KeyError("values", fmt::format("values[{}] = {}: log_x = true needs values > 0", i,
+                                           values[i]));
+    }
+    if (!seen.insert(PathComponent(StudyNumber(values[i]))).second) {
+      throw KeyError("values", fmt::format("values: {} appears twice", values[i]));
+    }
+  }
+}
+
+void Study::ValidateSweep() const {
+  ValidateMetricList(*this);
+  std::set<std::string> labels;
+  for (size_t i = 0; i < sweep_cases.size(); ++i) {
+    const StudySweepCase& c = sweep_cases[i];
+    const std::string where = fmt::format("cases[{}].label", i);
+    if (c.label.empty()) throw KeyError(where, "cases: label must not be empty");
+    if (!labels.insert(PathComponent(c.label)).second) {
+      throw KeyError(where, fmt::format("cases: label '{}' is not unique (as a folder name: {})",
+                                        c.label, PathComponent(c.label)));
+    }
+    for (size_t k = 0; k < c.set.size(); ++k) {
+      toml::table scratch;  // the syntax of the override, before any scenario is read
+      try {
+        ApplyOverride(&scratch, c.set[k]);
+      } catch (const ConfigError& e) {
+        throw KeyError(fmt::format("cases[{}].set", i),
+                       fmt::format("case '{}': set[{}]: {}", c.label, k, e.what()));
+      }
+    }
+  }
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const StudyLine& l = lines[i];
+    if (!std::isfinite(l.value)) {
+      throw KeyError(fmt::format("lines[{}].value", i),
+                     fmt::format("lines[{}]: value must be a finite number", i));
+    }
+    if (sweep.log_x && !(l.value > 0)) {
+      throw KeyError(fmt::format("lines[{}].value", i),
+                     fmt::format("lines[{}]: value = {} on a log_x axis must be > 0", i, l.value));
+    }
+    if (l.case_label.empty()) continue;
+    bool found = false;
+    std::string names;
+    for (const StudySweepCase& c : sweep_cases) {
+      found |= c.label == l.case_label;
+      names += (names.empty() ? "" : ", ") + c.label;
+    }
+    if (!found) {
+      throw KeyError(fmt::format("lines[{}].case", i),
+                     fmt::format("lines[{}]: case = '{}' is not the label of a [[cases]] entry; "
+                                 "labels: {} (\"\" = every case)",
+                                 i, l.case_label, names.empty() ? "(none)" : names));
+    }
+  }
+}
+
 void Study::Validate() const {
+  if (layout == "sweep") {
+    ValidateSweep();
+    return;
+  }
   if (controllers.empty()) {
     throw ConfigError("controllers: give at least one [[controllers]] entry");
   }
@@ -198,45 +318,7 @@ void Study::Validate() const {
     }
   }
   if (layout == "metrics") {
-    if (metrics.empty()) {
-      throw KeyError("metrics", "metrics: give at least one summary.json metric, e.g. "
-                                "[\"body.peak_acceleration\"]");
-    }
-    std::set<std::string> seen;
-    for (const std::string& m : metrics) {
-      const size_t dot = m.find('.');
-      if (dot == std::string::npos || dot == 0 || dot + 1 == m.size()) {
-        throw KeyError("metrics", fmt::format("metrics: '{}' is not a summary.json metric name "
-                                              "<element>.<metric> (e.g. body.peak_acceleration)",
-                                              m));
-      }
-      if (!seen.insert(m).second) {
-        throw KeyError("metrics", fmt::format("metrics: '{}' appears twice", m));
-      }
-    }
-    const auto same_size = [&](const char* key, size_t n) {
-      if (n != 0 && n != metrics.size()) {
-        throw KeyError(key, fmt::format("{} has {} entries but metrics has {}; give one per "
-                                        "metric (or none)",
-                                        key, n, metrics.size()));
-      }
-    };
-    same_size("metric_labels", metric_labels.size());
-    same_size("metric_scales", metric_scales.size());
-    same_size("metric_units", metric_units.size());
-    for (size_t i = 0; i < metric_scales.size(); ++i) {
-      if (!(std::isfinite(metric_scales[i]) && metric_scales[i] > 0)) {
-        throw KeyError("metric_scales",
-                       fmt::format("metric_scales[{}] = {}: expected a finite number > 0", i,
-                                   metric_scales[i]));
-      }
-      if (metric_scales[i] != 1 && MetricUnitGiven(i).empty()) {
-        throw KeyError("metric_scales",
-                       fmt::format("metric_scales[{}] = {:g} changes the unit of '{}': give "
-                                   "its display unit in metric_units",
-                                   i, metric_scales[i], metrics[i]));
-      }
-    }
+    ValidateMetricList(*this);
     if (!baseline.empty()) {
       bool found = false;
       std::string labels_text;
@@ -342,7 +424,7 @@ Study ParseStudy(const std::string& text, const std::string& file) {
     if (node) s.locations[path] = WhereIs(file, node->source());
   };
   for (const auto& [k, node] : root) note(std::string(k.str()), &node);
-  for (const char* section : {"controllers", "axes", "cases"}) {
+  for (const char* section : {"controllers", "axes", "cases", "lines"}) {
     const toml::array* arr = root.get(section) ? root.get(section)->as_array() : nullptr;
     if (!arr) continue;
     for (size_t i = 0; i < arr->size(); ++i) {
@@ -372,6 +454,14 @@ Study ParseStudy(const std::string& text, const std::string& file) {
     }
   };
   if (!s.scenario.empty()) need_file(&s.scenario, "scenario", "the base scenario");
+  if (const toml::table* sweep = root.get("sweep") ? root.get("sweep")->as_table() : nullptr) {
+    for (const auto& [k, node] : *sweep) note("sweep." + std::string(k.str()), &node);
+  }
+  for (size_t i = 0; i < s.sweep_cases.size(); ++i) {
+    if (s.sweep_cases[i].scenario.empty()) continue;
+    need_file(&s.sweep_cases[i].scenario, fmt::format("cases[{}].scenario", i),
+              "the case's base scenario");
+  }
   for (size_t i = 0; i < s.cases.size(); ++i) {
     need_file(&s.cases[i].scenario, fmt::format("cases[{}].scenario", i),
               "the case's base scenario");

@@ -135,6 +135,18 @@ nlohmann::ordered_json StudyMetricsJson(const Study& study, const StudyOptions& 
                                         const std::vector<std::string>& video_errors,
                                         const std::string& plot_error);
 
+/// layout = "sweep": the case labels in column order ("base" without [[cases]]).
+std::vector<std::string> SweepCaseLabels(const Study& study);
+/// layout = "sweep": runs every case x value of the sweep (the scenario's own controller) on
+/// `jobs` threads and writes runs/<case>/<value>/, table.md, table.csv, plots/<metric>.{png,svg},
+/// study.json and study.toml (bench/study/README.md, "Layout sweep"). Rows value-major, cases
+/// in file order.
+StudyResult RunSweepStudy(const Study& study, const StudyOptions& options);
+/// layout = "sweep": table.md (rows = values, columns = cases x metrics in the display units,
+/// then notes) and table.csv (the same grid in SI, summary.json's values). `rows` value-major.
+std::string SweepTableMd(const Study& study, const std::vector<StudyRow>& rows);
+std::string SweepTableCsv(const Study& study, const std::vector<StudyRow>& rows);
+
 /// study.json: the study, its controllers and every run's numbers.
 nlohmann::ordered_json StudyJson(const Study& study, const StudyOptions& options,
                                  const StudyResult& result, const std::vector<StudyRun>& runs,

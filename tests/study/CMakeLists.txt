@@ -11,3 +11,6 @@ set_tests_properties(study_two_mass_table5_full_grid PROPERTIES LABELS long TIME
 lb_add_test(study_layout_test SOURCES study_layout_test.cc LIBS lb_study)
 # A reduced grid of the shipped quarter-car study (bump and pothole; passive, tuned PID, skyhook).
 lb_add_test(quarter_car_study_test SOURCES quarter_car_study_test.cc LIBS lb_study)
+# layout = "sweep": strict parsing, a reduced mass-spring gain sweep end to end (tables against
+# summary.json, plots, --jobs independence), a bad key and an unknown metric.
+lb_add_test(study_sweep_test SOURCES study_sweep_test.cc LIBS lb_study)
