@@ -199,6 +199,30 @@ TEST_CASE("XY plot: dashed, markers, log x and broken lines", "[renders][plots][
   CheckFiles(files, dir.path(), "linear", small);
 }
 
+TEST_CASE("XY plot: an explicit colour index draws a line with markers in one colour",
+          "[renders][plots][xy]") {
+  test::TempDir dir("xy_colour");
+  XyPlot plot;
+  plot.title = "line with markers";
+  plot.x_label = "x";
+  plot.y_label = "y";
+  XySeries line{"curve", {1, 2, 3, 4}, {1, 4, 2, 3}};
+  XySeries dots{"", line.x, line.y, false, /*markers=*/true};
+  line.colour = dots.colour = 0;
+  XySeries other{"other", {1, 4}, {0, 5}};
+  other.colour = 3;
+  plot.series = {line, dots, other};
+  std::vector<std::string> files;
+  if (!WriteOrSkip(plot, dir.path(), "colour", &files)) return;
+  const Image img = CheckFiles(files, dir.path(), "colour");
+  CHECK(CountColour(img, PaletteColor(0)) > 500);
+  CHECK(CountColour(img, PaletteColor(3)) > 100);
+  // Neither the markers (position 1) nor the third series (position 2) take their position's
+  // colour.
+  CHECK(CountColour(img, PaletteColor(1)) == 0);
+  CHECK(CountColour(img, PaletteColor(2)) == 0);
+}
+
 TEST_CASE("XY plot: long series are decimated to their envelope", "[renders][plots][xy]") {
   test::TempDir dir("xy_decimate");
   XyPlot plot;
