@@ -13,11 +13,6 @@
 namespace lb {
 namespace {
 
-// EncoderKinematicsSpec (tip position, Jacobian, gravity torque from the encoders) is computed
-// by shared sensor code that another change implements; until it is in, the sensor code cannot
-// build such a sensor, so the arm leaves them out. Set to true once the sensors handle it.
-constexpr bool kEncoderKinematicsSensorsImplemented = false;
-
 // Visual geometry (renderer only; m).
 constexpr double kLinkRadius = 0.006;
 constexpr double kCouplerRadius = 0.004;
@@ -377,7 +372,7 @@ ModelSpec BuildHapticArmSpec(const HapticArmModelParams& p) {
     s.sensors.push_back(JointSensorSpec{"y/" + name + "/rate", j, SensorQuantity::kRateEstimate,
                                         p.encoder_counts, p.gear[j], 0});
   }
-  if (kEncoderKinematicsSensorsImplemented) {
+  {
     const char* axes[3] = {"x", "y", "z"};
     for (int a = 0; a < 3; ++a) {
       EncoderKinematicsSpec e;
