@@ -2,6 +2,6 @@
 add_library(lb_controllers STATIC registry.cc loops.cc output_limits.cc incremental.cc pid/pid.cc
                                   pid_velocity/pid_velocity.cc tdc/tdc.cc open_loop/open_loop.cc
                                   nctf/nctf.cc relay/relay.cc
-                                  skyhook/skyhook.cc)
+                                  skyhook/skyhook.cc virtual_wall/virtual_wall.cc)
 target_include_directories(lb_controllers PUBLIC ${LB_ROOT})
 target_link_libraries(lb_controllers PUBLIC lb_core)

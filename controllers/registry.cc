@@ -10,6 +10,7 @@
 #include "controllers/relay/relay.h"
 #include "controllers/skyhook/skyhook.h"
 #include "controllers/tdc/tdc.h"
+#include "controllers/virtual_wall/virtual_wall.h"
 
 namespace lb {
 
@@ -31,6 +32,8 @@ std::vector<ControllerEntry> ControllerRegistry() {
           "relay", "decentralized relay with hysteresis, u = bias +- amplitude (relay feedback)"),
       MakeControllerEntry<Skyhook, SkyhookParams>(
           "skyhook", "skyhook (+ groundhook) damper force F = -c_sky v_body + c_ground v_wheel"),
+      MakeControllerEntry<VirtualWall, VirtualWallParams>(
+          "virtual_wall", "one-sided sampled spring-damper wall, optional delay, tau = J^T F"),
   };
 }
 

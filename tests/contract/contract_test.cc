@@ -10,8 +10,11 @@
 ///
 /// A controller whose default channels are not on the arm (the suspension's `skyhook` reads
 /// y/body/velocity and commands u/actuator/force) runs on the second contract plant, the
-/// quarter car's channels (models/quarter_car/quarter_car.h); every test uses the first plant
-/// on which the controller's default table configures, and one of them must.
+/// quarter car's channels (models/quarter_car/quarter_car.h), and `virtual_wall` (tip position
+/// and Jacobian) on the third, the haptic arm's (models/haptic_arm); every test uses the first
+/// plant on which the controller's default table configures, and one of them must.
+
+#include <fmt/format.h>
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -66,6 +69,26 @@ ControllerSetup QuarterCarSetup() {
   return s;
 }
 
+/// The haptic arm's channels (models/haptic_arm, the layout contract): motor angles, tip
+/// position, the tip Jacobian and gravity torques; joint torque commands. `virtual_wall` runs
+/// here.
+ControllerSetup HapticArmSetup() {
+  ControllerSetup s;
+  s.period = 0.001;
+  for (int j = 1; j <= 3; ++j) s.measurements.Add(Ch(fmt::format("y/joint{}/angle", j), "rad"));
+  for (const char* a : {"x", "y", "z"}) s.measurements.Add(Ch(std::string("y/tip/") + a, "m"));
+  for (const char* a : {"x", "y", "z"}) {
+    for (int j = 1; j <= 3; ++j) {
+      s.measurements.Add(Ch(fmt::format("y/tip/jacobian_{}_joint{}", a, j), "m/rad"));
+    }
+  }
+  for (int j = 1; j <= 3; ++j) {
+    s.measurements.Add(Ch(fmt::format("y/joint{}/gravity_torque", j), "N*m"));
+  }
+  for (int j = 1; j <= 3; ++j) s.commands.Add(Ch(fmt::format("u/joint{}/torque", j), "N*m"));
+  return s;
+}
+
 /// The default table of `e`, with explicit loops if the controller has a `loops` key.
 toml::table Params(const ControllerEntry& e, bool explicit_loops) {
   toml::table t = e.expand(nullptr, "controller.params", "(contract)");
@@ -102,9 +125,9 @@ std::vector<double> Run(Controller* c, const ControllerSetup& s, int n) {
 }
 
 /// The first contract plant on which `e`'s default table configures (the arm, else the quarter
-/// car); the arm if none does (the tests then fail there, naming the controller).
+/// car, else the haptic arm); the arm if none does (the tests then fail there, naming the controller).
 ControllerSetup SetupFor(const ControllerEntry& e) {
-  for (const ControllerSetup& s : {TwoJointSetup(), QuarterCarSetup()}) {
+  for (const ControllerSetup& s : {TwoJointSetup(), QuarterCarSetup(), HapticArmSetup()}) {
     try {
       e.make(Params(e, false))->Configure(s);
       return s;
