@@ -45,7 +45,8 @@ double TimeBeyond(std::span<const double> t, std::span<const double> x, double t
 
 std::vector<std::string> ModelMetricKinds() {
   return {"peak_abs", "max",      "min",      "rms",     "wk_rms",
-          "time_above", "time_below", "hits_abs", "settling", "mean_abs", "mean_abs_product"};
+          "time_above", "time_below", "hits_abs", "settling", "mean_abs", "mean_abs_product",
+          "energy_per_cycle"};
 }
 
 double TimeAbove(std::span<const double> t, std::span<const double> x, double threshold) {
@@ -108,8 +109,39 @@ double MeanAbsProduct(std::span<const double> t, std::span<const double> x,
   return Iae(t, p) / length;
 }
 
+double EnergyPerCycle(std::span<const double> t, std::span<const double> x,
+                      std::span<const double> y, std::span<const double> c, double level) {
+  CheckSizes(t, x, "EnergyPerCycle");
+  CheckSizes(t, c, "EnergyPerCycle");
+  if (!y.empty()) CheckSizes(t, y, "EnergyPerCycle");
+  const size_t n = t.size();
+  std::vector<double> p(n);
+  for (size_t k = 0; k < n; ++k) {
+    p[k] = x[k] * (y.empty() ? 1.0 : y[k]);
+    if (!std::isfinite(p[k]) || !std::isfinite(c[k])) return kNaN;
+  }
+  // q[k] = integral of the interpolant of p from t[0] to t[k] (trapezoidal).
+  std::vector<double> q(n, 0.0);
+  for (size_t k = 1; k < n; ++k) q[k] = q[k - 1] + 0.5 * (t[k] - t[k - 1]) * (p[k - 1] + p[k]);
+  // The integral from t[0] to each upward crossing of the level, located on its step.
+  std::vector<double> at_crossing;
+  for (size_t k = 0; k + 1 < n; ++k) {
+    if (c[k] < level && c[k + 1] >= level) {
+      const double f = (level - c[k]) / (c[k + 1] - c[k]);
+      const double dt = f * (t[k + 1] - t[k]);
+      const double pc = p[k] + f * (p[k + 1] - p[k]);
+      at_crossing.push_back(q[k] + 0.5 * dt * (p[k] + pc));
+    }
+  }
+  // Whole cycles: crossing i to i + 1. Drop the first; at least one must remain.
+  if (at_crossing.size() < 3) return kNaN;
+  const size_t cycles = at_crossing.size() - 1;
+  return (at_crossing.back() - at_crossing[1]) / static_cast<double>(cycles - 1);
+}
+
 double ComputeModelMetric(const ModelMetric& m, std::span<const double> t,
-                          std::span<const double> x, std::span<const double> y) {
+                          std::span<const double> x, std::span<const double> y,
+                          std::span<const double> c) {
   CheckSizes(t, x, "ComputeModelMetric");
   for (double v : x) {
     if (!std::isfinite(v)) return kNaN;
@@ -150,6 +182,10 @@ double ComputeModelMetric(const ModelMetric& m, std::span<const double> t,
       if (!std::isfinite(v)) return kNaN;
     }
     return MeanAbsProduct(t, x, y) * m.scale;
+  }
+  if (kind == "energy_per_cycle") {
+    if (c.empty()) return kNaN;  // No cycle channel.
+    return EnergyPerCycle(t, x, y, c, m.offset) * m.scale;
   }
   std::string kinds;
   for (const std::string& k : ModelMetricKinds()) kinds += (kinds.empty() ? "" : ", ") + k;

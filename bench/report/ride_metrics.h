@@ -15,7 +15,7 @@
 namespace lb {
 
 /// The ModelMetric kinds ComputeModelMetric knows: peak_abs, max, min, rms, wk_rms, time_above,
-/// time_below, hits_abs, settling, mean_abs_product.
+/// time_below, hits_abs, settling, mean_abs, mean_abs_product, energy_per_cycle.
 std::vector<std::string> ModelMetricKinds();
 
 /// Total time [s] during which the linear interpolant of x is strictly above `threshold`
@@ -46,12 +46,23 @@ double SettlingTime(std::span<const double> t, std::span<const double> x, double
 double MeanAbsProduct(std::span<const double> t, std::span<const double> x,
                       std::span<const double> y);
 
+/// Energy per cycle [unit of x·y·s]: the integral of the linear interpolant of the samples
+/// x·y (y empty: x alone) over each whole cycle of c, a cycle running from one upward crossing
+/// of `level` by the linear interpolant of c (c[k] < level <= c[k+1], the instant
+/// interpolated) to the next; the first whole cycle is dropped (start-up transient) and the
+/// rest are averaged. NaN with fewer than two whole cycles or a non-finite sample of x, y or c.
+double EnergyPerCycle(std::span<const double> t, std::span<const double> x,
+                      std::span<const double> y, std::span<const double> c, double level);
+
 /// The value of `metric` (its kind's definition in bench/core/model_metric.h) from the samples
-/// x of `metric.channel` and, for mean_abs_product, y of `metric.channel2` (ignored otherwise).
+/// x of `metric.channel` and, for mean_abs_product and energy_per_cycle, y of
+/// `metric.channel2` (ignored otherwise; energy_per_cycle: empty = no second factor), and for
+/// energy_per_cycle c of `metric.cycle`.
 /// NaN where undefined (e.g. a wk_rms of a record that is not uniformly sampled above 200 Hz,
 /// an RMS over a zero-length record, a non-finite sample). Throws std::invalid_argument for an
 /// unknown kind (listing the kinds).
 double ComputeModelMetric(const ModelMetric& metric, std::span<const double> t,
-                          std::span<const double> x, std::span<const double> y = {});
+                          std::span<const double> x, std::span<const double> y = {},
+                          std::span<const double> c = {});
 
 }  // namespace lb

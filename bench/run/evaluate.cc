@@ -173,14 +173,19 @@ void AddModelMetrics(const std::vector<ModelMetric>& metrics, const Recording& r
   for (const ModelMetric& m : metrics) {
     const int xi = rec.Find(m.channel);
     if (xi < 0) continue;
-    std::span<const double> y;
-    if (m.kind == "mean_abs_product") {
+    std::span<const double> y, c;
+    if (m.kind == "mean_abs_product" || (m.kind == "energy_per_cycle" && !m.channel2.empty())) {
       const int yi = rec.Find(m.channel2);
       if (yi < 0) continue;
       y = Col(rec, yi);
     }
+    if (m.kind == "energy_per_cycle") {
+      const int ci = rec.Find(m.cycle);
+      if (ci < 0) continue;
+      c = Col(rec, ci);
+    }
     // + 0.0 turns a -0 (a scaled max of 0, e.g. a compression written as -max(x)) into 0.
-    sum->metrics[m.name] = ComputeModelMetric(m, t, Col(rec, xi), y) + 0.0;
+    sum->metrics[m.name] = ComputeModelMetric(m, t, Col(rec, xi), y, c) + 0.0;
     sum->metric_units[m.name] = m.unit;
   }
 }

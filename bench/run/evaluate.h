@@ -62,7 +62,8 @@ Summary Evaluate(const Scenario& scenario, const RunResult& run);
 
 /// Adds each of `metrics` (bench/core/model_metric.h) computed from `recording` (the finite
 /// part of a run's record) to sum->metrics, with its unit in sum->metric_units. A metric whose
-/// channel (or channel2, for a product) is not recorded is left out; one that is undefined on
+/// channel (or channel2, for a product, or the cycle channel of energy_per_cycle) is not
+/// recorded is left out; one that is undefined on
 /// the record (ComputeModelMetric gives NaN) is written as null.
 void AddModelMetrics(const std::vector<ModelMetric>& metrics, const Recording& recording,
                      Summary* sum);

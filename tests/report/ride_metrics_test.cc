@@ -177,7 +177,71 @@ TEST_CASE("mean |x y| and the dispatch by kind", "[report][ride]") {
   m = Metric("median");
   CHECK_THROWS_WITH(ComputeModelMetric(m, std::vector<double>{0, 1}, std::vector<double>{0, 1}),
                     Contains("'median'") && Contains("peak_abs") && Contains("mean_abs_product"));
-  CHECK(ModelMetricKinds().size() == 11);
+  CHECK(ModelMetricKinds().size() == 12);
+}
+
+TEST_CASE("energy per cycle: a sine power over whole cycles of a sine", "[report][ride]") {
+  // f = 2 Hz, sampled at 1e-4 s from t0 = 0.0123 s so no crossing falls on a sample. Force
+  // 3 sin + 0.5 times velocity 2 sin: power 6 sin^2 + sin, whose integral over a cycle is
+  // 6 Tp / 2 = 1.5 J. The cycle channel is sin(2 pi f t + 0.4), crossing 0 upward between
+  // samples.
+  const double f = 2.0, tp = 1.0 / f, t0 = 0.0123;
+  std::vector<double> t, force, velocity, cycle;
+  for (double v : Grid(2.6, 1e-4)) {
+    const double s = std::sin(2 * kPi * f * (v + t0));
+    t.push_back(v + t0);
+    force.push_back(3.0 * s + 0.5);
+    velocity.push_back(2.0 * s);
+    cycle.push_back(std::sin(2 * kPi * f * (v + t0) + 0.4));
+  }
+  // Trapezoid and crossing-interpolation errors are O(dt^2): 1e-6 relative is ample and tight.
+  CHECK(EnergyPerCycle(t, force, velocity, cycle, 0.0) == Approx(3.0 * tp).epsilon(1e-6));
+  // Without the second factor: the force alone integrates to 0.5 Tp per cycle.
+  CHECK(EnergyPerCycle(t, force, {}, cycle, 0.0) == Approx(0.5 * tp).epsilon(1e-6));
+  ModelMetric m = Metric("energy_per_cycle");
+  m.channel2 = "x/thing/velocity";
+  m.cycle = "w/thing/displacement";
+  m.scale = 2.0;
+  CHECK(ComputeModelMetric(m, t, force, velocity, cycle) == Approx(6.0 * tp).epsilon(1e-6));
+  // No cycle channel, or a non-finite sample: undefined.
+  CHECK(std::isnan(ComputeModelMetric(m, t, force, velocity)));
+  std::vector<double> broken = cycle;
+  broken[5000] = kNaN;
+  CHECK(std::isnan(ComputeModelMetric(m, t, force, velocity, broken)));
+}
+
+TEST_CASE("energy per cycle: offset, interpolated crossings, the first cycle dropped",
+          "[report][ride]") {
+  // A triangle wave (exact under linear interpolation) of period 1 s: -1 at t = n, +1 at
+  // n + 0.5, sampled every 0.1 s. It rises through the offset 0.3 at t = n + 1.3/4 = n + 0.325,
+  // between samples. x = t (also exact), so the integral over [a, b] is (b^2 - a^2)/2 and the
+  // result checks each crossing instant to rounding.
+  const auto triangle = [](double v) {
+    const double phase = v - std::floor(v);
+    return phase < 0.5 ? -1.0 + 4.0 * phase : 3.0 - 4.0 * phase;
+  };
+  const auto record = [&](double t1, std::vector<double>* t, std::vector<double>* c) {
+    *t = Grid(t1, 0.1);
+    c->clear();
+    for (double v : *t) c->push_back(triangle(v));
+  };
+  const auto cycle_integral = [](double a, double b) { return 0.5 * (b * b - a * a); };
+  std::vector<double> t, c;
+  record(4.0, &t, &c);  // crossings 0.325, 1.325, 2.325, 3.325: three whole cycles
+  const double expected = 0.5 * (cycle_integral(1.325, 2.325) + cycle_integral(2.325, 3.325));
+  CHECK(EnergyPerCycle(t, t, {}, c, 0.3) == Approx(expected).epsilon(1e-12));
+  // Offset 0: crossings at n + 0.25, also between samples.
+  const double at_zero = 0.5 * (cycle_integral(1.25, 2.25) + cycle_integral(2.25, 3.25));
+  CHECK(EnergyPerCycle(t, t, {}, c, 0.0) == Approx(at_zero).epsilon(1e-12));
+  // Two whole cycles: the second alone.
+  record(2.4, &t, &c);
+  CHECK(EnergyPerCycle(t, t, {}, c, 0.3) == Approx(cycle_integral(1.325, 2.325)).epsilon(1e-12));
+  // One whole cycle (crossings 0.325 and 1.325) is not enough: undefined.
+  record(2.0, &t, &c);
+  CHECK(std::isnan(EnergyPerCycle(t, t, {}, c, 0.3)));
+  // A level the cycle channel never crosses: undefined.
+  record(4.0, &t, &c);
+  CHECK(std::isnan(EnergyPerCycle(t, t, {}, c, 1.5)));
 }
 
 }  // namespace
