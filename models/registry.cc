@@ -7,6 +7,7 @@
 
 #include "models/engine_dynamics.h"
 #include "models/engines.h"
+#include "models/haptic_1dof/haptic_1dof.h"
 #include "models/kinematics.h"
 #include "models/lti/lti.h"
 #include "models/mass_spring/mass_spring.h"
@@ -23,6 +24,7 @@ std::vector<ModelEntry> ModelRegistry() {
       TwoMassModelEntry(),
       MassSpringModelEntry(),
       QuarterCarModelEntry(),
+      Haptic1DofModelEntry(),
   };
 }
 
