@@ -1,8 +1,8 @@
 #pragma once
 /// A metric a model declares for its runs (ModelEntry::metrics, models/registry.h): computed by
-/// the report code (bench/run/evaluate.cc) from one recorded channel (two for a product, plus the cycle channel of energy_per_cycle) and
-/// written into summary.json as `name` with `unit`, beside the generic tracking and command
-/// metrics. Plain data. A metric whose channel is not recorded is left out of summary.json.
+/// the report code (bench/run/evaluate.cc) from one recorded channel (two for a product, plus the
+/// cycle channel of energy_per_cycle) and written into summary.json as `name` with `unit`,
+/// beside the generic tracking and command metrics. Plain data. A metric whose channel is not recorded is left out of summary.json.
 
 #include <string>
 

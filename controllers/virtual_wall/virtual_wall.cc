@@ -86,8 +86,8 @@ void VirtualWall::Configure(const ControllerSetup& setup) {
     for (int i = 0; i < setup.commands.size(); ++i) command_.push_back(i);
   } else {
     for (size_t i = 0; i < params_.commands.size(); ++i) {
-      command_.push_back(require(setup.commands, params_.commands[i],
-                                 fmt::format("commands[{}]", i), "command"));
+      command_.push_back(
+          require(setup.commands, params_.commands[i], fmt::format("commands[{}]", i), "command"));
     }
   }
   if (command_.empty()) {
@@ -106,8 +106,8 @@ void VirtualWall::Configure(const ControllerSetup& setup) {
     for (int c : command_) {
       const std::string element = SplitChannelName(setup.commands[c].name).element;
       for (size_t a = 0; a < axes; ++a) {
-        const std::string name = fmt::format("{}_{}_{}", params_.jacobian,
-                                             AxisLetter(params_.position[a], a), element);
+        const std::string name =
+            fmt::format("{}_{}_{}", params_.jacobian, AxisLetter(params_.position[a], a), element);
         jacobian_.push_back(require(setup.measurements, name, "jacobian", "measurement"));
       }
     }
@@ -117,8 +117,7 @@ void VirtualWall::Configure(const ControllerSetup& setup) {
     for (int c : command_) {
       const std::string name =
           "y/" + SplitChannelName(setup.commands[c].name).element + "/gravity_torque";
-      gravity_.push_back(require(setup.measurements, name, "gravity_compensation",
-                                 "measurement"));
+      gravity_.push_back(require(setup.measurements, name, "gravity_compensation", "measurement"));
     }
   }
   lo_.clear();

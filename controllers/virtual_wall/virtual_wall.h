@@ -22,11 +22,11 @@ struct VirtualWallParams {
 
   /// Measurement channels of the position x (m), 1 to 3 of them (the wall's axes).
   std::vector<std::string> position = {"y/tip/x", "y/tip/y", "y/tip/z"};
-  std::vector<double> normal = {0, 0, 1};  ///< Unit normal n (-), one per position channel.
-  std::vector<double> point = {0, 0, 0};   ///< A point x0 of the plane (m), one per channel.
-  double stiffness = 500;                  ///< K (N/m).
-  double damping = 0;                      ///< B (N*s/m), on the backward difference of p.
-  int delay_samples = 0;                   ///< d (samples): F_k is output at sample k + d.
+  std::vector<double> normal = {0, 0, 1};   ///< Unit normal n (-), one per position channel.
+  std::vector<double> point = {0, 0, 0};    ///< A point x0 of the plane (m), one per channel.
+  double stiffness = 500;                   ///< K (N/m).
+  double damping = 0;                       ///< B (N*s/m), on the backward difference of p.
+  int delay_samples = 0;                    ///< d (samples): F_k is output at sample k + d.
   std::string jacobian = "y/tip/jacobian";  ///< Prefix of J entries; "" = direct force.
   bool gravity_compensation = false;        ///< Add y/<element>/gravity_torque.
   std::vector<std::string> commands;        ///< Command channels; empty = all, layout order.
@@ -79,14 +79,14 @@ class VirtualWall : public Controller {
  private:
   VirtualWallParams params_;
   double period_ = 0;
-  std::vector<int> position_;   ///< Indices in y of the position channels.
-  std::vector<int> command_;    ///< Indices in u of the commands driven.
-  std::vector<int> jacobian_;   ///< Indices in y, [command * axes + axis]; empty = direct.
-  std::vector<int> gravity_;    ///< Indices in y per command; empty = none.
-  std::vector<double> lo_, hi_;  ///< Command ranges, per command driven.
-  std::vector<double> history_;  ///< Ring of the last d + 1 wall forces (N).
-  int head_ = 0;                 ///< Ring slot of the current sample.
-  long samples_ = 0;             ///< Samples since Reset.
+  std::vector<int> position_;        ///< Indices in y of the position channels.
+  std::vector<int> command_;         ///< Indices in u of the commands driven.
+  std::vector<int> jacobian_;        ///< Indices in y, [command * axes + axis]; empty = direct.
+  std::vector<int> gravity_;         ///< Indices in y per command; empty = none.
+  std::vector<double> lo_, hi_;      ///< Command ranges, per command driven.
+  std::vector<double> history_;      ///< Ring of the last d + 1 wall forces (N).
+  int head_ = 0;                     ///< Ring slot of the current sample.
+  long samples_ = 0;                 ///< Samples since Reset.
   double previous_penetration_ = 0;  ///< p_{k-1} (m).
 };
 

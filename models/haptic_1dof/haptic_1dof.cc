@@ -14,8 +14,9 @@ void Haptic1DofParams::Validate() const {
                    fmt::format("initial_position must be finite (m), got {:g}", initial_position));
   }
   if (!std::isfinite(initial_velocity)) {
-    throw KeyError("initial_velocity", fmt::format("initial_velocity must be finite (m/s), got {:g}",
-                                                   initial_velocity));
+    throw KeyError(
+        "initial_velocity",
+        fmt::format("initial_velocity must be finite (m/s), got {:g}", initial_velocity));
   }
 }
 
@@ -46,8 +47,7 @@ ModelSpec BuildHaptic1DofSpec(const Haptic1DofParams& p) {
 
   if (p.damping > 0) s.forces.push_back(ViscousFriction{kHandle, p.damping});
   if (p.coulomb_friction > 0) {
-    s.forces.push_back(
-        CoulombFriction{kHandle, p.coulomb_friction, p.coulomb_friction, 1e-4});
+    s.forces.push_back(CoulombFriction{kHandle, p.coulomb_friction, p.coulomb_friction, 1e-4});
   }
   s.forces.push_back(JointEffortInput{kHandle, "w/handle/force"});
   if (p.user == "velocity") {
@@ -70,8 +70,8 @@ ModelSpec BuildHaptic1DofSpec(const Haptic1DofParams& p) {
 
   s.sensors.push_back(JointSensorSpec{"y/handle/position", kHandle, SensorQuantity::kPosition,
                                       p.encoder_counts, 1, 0});
-  s.sensors.push_back(JointSensorSpec{"y/handle/velocity", kHandle,
-                                      SensorQuantity::kRateEstimate, p.encoder_counts, 1, 0});
+  s.sensors.push_back(JointSensorSpec{"y/handle/velocity", kHandle, SensorQuantity::kRateEstimate,
+                                      p.encoder_counts, 1, 0});
 
   const Eigen::Vector4d kRail(0.30, 0.32, 0.35, 1), kHandleColour(0.15, 0.45, 0.80, 1),
       kKnob(0.90, 0.90, 0.90, 1);

@@ -78,8 +78,8 @@ ModelSpec BuildHaptic1DofSpec(const Haptic1DofParams& p);
 /// step, advanced by its exact discretisation (matrix exponential); written from the equation,
 /// not from the spec's force elements. Throws ConfigError for coulomb_friction > 0 (nonlinear:
 /// run it on an engine).
-std::unique_ptr<Dynamics> MakeHaptic1DofReference(const Haptic1DofParams& p,
-                                                  const ModelSpec& spec, double step);
+std::unique_ptr<Dynamics> MakeHaptic1DofReference(const Haptic1DofParams& p, const ModelSpec& spec,
+                                                  double step);
 
 ModelEntry Haptic1DofModelEntry();
 

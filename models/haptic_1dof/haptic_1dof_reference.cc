@@ -54,9 +54,9 @@ class Haptic1DofReference final : public Dynamics {
           "(BuildHaptic1DofSpec)");
     }
     push_ = disturbances.Require("w/handle/force", "haptic_1dof reference");
-    user_ = p.user == "velocity" ? disturbances.Require("w/user/displacement",
-                                                        "haptic_1dof reference")
-                                 : -1;
+    user_ = p.user == "velocity"
+                ? disturbances.Require("w/user/displacement", "haptic_1dof reference")
+                : -1;
     const double kg = user_ >= 0 ? p.user_stiffness : 0.0;
     const double cg = user_ >= 0 ? p.user_damping : 0.0;
     Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
@@ -91,8 +91,7 @@ class Haptic1DofReference final : public Dynamics {
                      const Eigen::Ref<const Eigen::VectorXd>& v) override {
     s_ = Eigen::Vector2d(q[0], v[0]);
   }
-  void GetJointState(Eigen::Ref<Eigen::VectorXd> q,
-                     Eigen::Ref<Eigen::VectorXd> v) const override {
+  void GetJointState(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v) const override {
     q[0] = s_[0];
     v[0] = s_[1];
   }
@@ -106,8 +105,8 @@ class Haptic1DofReference final : public Dynamics {
     input_ = force_ + w[push_];
     double ramp = 0;  // g1 (N/s)
     if (user_ >= 0) {
-      input_ += p_.user_stiffness * (p_.initial_position + w[user_]) +
-                p_.user_damping * w_rate[user_];
+      input_ +=
+          p_.user_stiffness * (p_.initial_position + w[user_]) + p_.user_damping * w_rate[user_];
       ramp = p_.user_stiffness * w_rate[user_];
     }
     s_ = phi_ * s_ + gamma0_ * input_ + gamma1_ * ramp;
@@ -140,8 +139,8 @@ class Haptic1DofReference final : public Dynamics {
 
 }  // namespace
 
-std::unique_ptr<Dynamics> MakeHaptic1DofReference(const Haptic1DofParams& p,
-                                                  const ModelSpec& spec, double step) {
+std::unique_ptr<Dynamics> MakeHaptic1DofReference(const Haptic1DofParams& p, const ModelSpec& spec,
+                                                  double step) {
   return std::make_unique<Haptic1DofReference>(p, spec, step);
 }
 

@@ -125,7 +125,8 @@ std::vector<double> Run(Controller* c, const ControllerSetup& s, int n) {
 }
 
 /// The first contract plant on which `e`'s default table configures (the arm, else the quarter
-/// car, else the haptic arm); the arm if none does (the tests then fail there, naming the controller).
+/// car, else the haptic arm); the arm if none does (the tests then fail there, naming the
+/// controller).
 ControllerSetup SetupFor(const ControllerEntry& e) {
   for (const ControllerSetup& s : {TwoJointSetup(), QuarterCarSetup(), HapticArmSetup()}) {
     try {

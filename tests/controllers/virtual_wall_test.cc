@@ -56,9 +56,9 @@ TEST_CASE("virtual_wall: spring-damper law on the penetration", "[virtual_wall]"
 TEST_CASE("virtual_wall: one-sided, and the entry difference starts from 0", "[virtual_wall]") {
   const double T = 0.002, K = 1000, B = 3;
   Driver d(Make(std::string(kOneDof) + "stiffness = 1000.0\ndamping = 3.0\n"), OneDofSetup(T));
-  REQUIRE(At(&d, 0.0) == 0.0);       // free side, p = -0.01
-  REQUIRE(At(&d, 0.005) == 0.0);     // approaching (damping would be nonzero): still 0
-  REQUIRE(At(&d, 0.01) == 0.0);      // p = 0 exactly: 0
+  REQUIRE(At(&d, 0.0) == 0.0);    // free side, p = -0.01
+  REQUIRE(At(&d, 0.005) == 0.0);  // approaching (damping would be nonzero): still 0
+  REQUIRE(At(&d, 0.01) == 0.0);   // p = 0 exactly: 0
   // Entry: p_{k-1} = max(0, 0) -> the difference is p_k.
   REQUIRE(At(&d, 0.011) == Approx(-(K * 0.001 + B * 0.001 / T)).epsilon(1e-12));
   // Leave: zero even though the damping term of the exit would pull.
@@ -71,8 +71,8 @@ TEST_CASE("virtual_wall: one-sided, and the entry difference starts from 0", "[v
 TEST_CASE("virtual_wall: a d-sample delay shifts the force sequence", "[virtual_wall]") {
   const std::vector<double> x = {0.0, 0.011, 0.013, 0.016, 0.012, 0.005, 0.02, 0.02};
   const auto run = [&](int d) {
-    Driver dr(Make(std::string(kOneDof) + "stiffness = 800.0\ndamping = 0.7\ndelay_samples = " +
-                   std::to_string(d) + "\n"),
+    Driver dr(Make(std::string(kOneDof) +
+                   "stiffness = 800.0\ndamping = 0.7\ndelay_samples = " + std::to_string(d) + "\n"),
               OneDofSetup());
     std::vector<double> f;
     for (double xi : x) f.push_back(At(&dr, xi));

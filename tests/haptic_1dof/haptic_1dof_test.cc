@@ -11,9 +11,10 @@
 //  (e) encoder quantisation and Coulomb friction change the energy (Coulomb: + 4 F_c A).
 // The scenario is bench/scenarios/haptic_1dof_wall_energy.toml with overrides.
 
+#include <fmt/format.h>
+
 #include <catch2/catch.hpp>
 #include <cmath>
-#include <fmt/format.h>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -28,10 +29,10 @@ namespace {
 
 const std::string kScenario =
     std::string(LB_SOURCE_DIR) + "/bench/scenarios/haptic_1dof_wall_energy.toml";
-constexpr double kB = 2.0;    // N*s/m, device damping b
-constexpr double kT = 1e-3;   // s, wall period
-constexpr double kV = 0.05;   // m/s, user velocity amplitude
-constexpr double kF = 2.0;    // Hz, user frequency
+constexpr double kB = 2.0;   // N*s/m, device damping b
+constexpr double kT = 1e-3;  // s, wall period
+constexpr double kV = 0.05;  // m/s, user velocity amplitude
+constexpr double kF = 2.0;   // Hz, user frequency
 constexpr double kPi = std::numbers::pi;
 
 std::span<const double> Column(const Recording& rec, const std::string& name) {
@@ -41,9 +42,9 @@ std::span<const double> Column(const Recording& rec, const std::string& name) {
 }
 
 struct Energy {
-  double w = 0;         // J per cycle put in by the user (x/user/load * x/handle/velocity)
-  double v2 = 0;        // m^2/s, integral of v^2 per cycle over the same cycles
-  double metric = 0;    // user.energy_per_cycle of the summary
+  double w = 0;       // J per cycle put in by the user (x/user/load * x/handle/velocity)
+  double v2 = 0;      // m^2/s, integral of v^2 per cycle over the same cycles
+  double metric = 0;  // user.energy_per_cycle of the summary
 };
 
 Energy Measure(const std::string& engine, std::vector<std::string> overrides) {
@@ -220,10 +221,8 @@ TEST_CASE("haptic_1dof: Coulomb friction adds 4 F_c A per cycle; quantisation sh
   // passivity verdict (the sign of W) is unchanged.
   for (double k : {2000.0, 6000.0}) {
     const double exact = Measure("reference", Fine({K(k)})).w;
-    const double coarse =
-        Measure("reference", Fine({K(k), "model.params.encoder_counts=10000"})).w;
-    const double fine =
-        Measure("reference", Fine({K(k), "model.params.encoder_counts=100000"})).w;
+    const double coarse = Measure("reference", Fine({K(k), "model.params.encoder_counts=10000"})).w;
+    const double fine = Measure("reference", Fine({K(k), "model.params.encoder_counts=100000"})).w;
     INFO("K = " << k << ": W exact " << exact << ", 1e4 counts/m " << coarse << ", 1e5 " << fine);
     CHECK(coarse != exact);
     CHECK(std::abs(fine - exact) < std::abs(coarse - exact));
