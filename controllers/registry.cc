@@ -11,6 +11,7 @@
 #include "controllers/skyhook/skyhook.h"
 #include "controllers/task_pd/task_pd.h"
 #include "controllers/tdc/tdc.h"
+#include "controllers/virtual_wall/virtual_wall.h"
 
 namespace lb {
 
@@ -34,6 +35,8 @@ std::vector<ControllerEntry> ControllerRegistry() {
           "skyhook", "skyhook (+ groundhook) damper force F = -c_sky v_body + c_ground v_wheel"),
       MakeControllerEntry<TaskPd, TaskPdParams>(
           "task_pd", "task-space PD on a point set-point through J^T, optional gravity torque"),
+      MakeControllerEntry<VirtualWall, VirtualWallParams>(
+          "virtual_wall", "one-sided sampled spring-damper wall, optional delay, tau = J^T F"),
   };
 }
 

@@ -8,6 +8,7 @@
 #include "models/engine_dynamics.h"
 #include "models/engines.h"
 #include "models/haptic_arm/haptic_arm.h"
+#include "models/haptic_1dof/haptic_1dof.h"
 #include "models/kinematics.h"
 #include "models/lti/lti.h"
 #include "models/mass_spring/mass_spring.h"
@@ -25,6 +26,7 @@ std::vector<ModelEntry> ModelRegistry() {
       MassSpringModelEntry(),
       QuarterCarModelEntry(),
       HapticArmModelEntry(),
+      Haptic1DofModelEntry(),
   };
 }
 

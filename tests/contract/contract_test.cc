@@ -13,7 +13,8 @@
 /// quarter car's channels (models/quarter_car/quarter_car.h); every test uses the first plant
 /// on which the controller's default table configures, and one of them must. The third plant
 /// is the haptic arm's (models/haptic_arm): a task-space controller (`task_pd`) reads the tip
-/// position, the tip Jacobian and the gravity torques, and follows r/tip/x|y|z.
+/// position, the tip Jacobian and the gravity torques, and follows r/tip/x|y|z; `virtual_wall`
+/// renders its wall from the tip position and Jacobian there.
 
 #include <fmt/format.h>
 
