@@ -72,7 +72,18 @@ void VisualCorners(const VisualSpec& v, Eigen::Vector3d corners[8]) {
   }
 }
 
-SceneBounds ComputeSceneBounds(const ModelSpec& spec) {
+Eigen::Vector3d SceneUp(const ModelSpec& spec) {
+  const double g = spec.gravity.norm();
+  if (!(g > 1e-12) || !spec.gravity.allFinite()) return Eigen::Vector3d::UnitZ();
+  return -spec.gravity / g;
+}
+
+Eigen::Matrix3d WorldToDisplay(const Eigen::Vector3d& up) {
+  return Eigen::Quaterniond::FromTwoVectors(up, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+SceneBounds ComputeSceneBounds(const ModelSpec& spec, const Eigen::Vector3d& up_in) {
+  const Eigen::Vector3d up = up_in.norm() > 1e-12 ? up_in.normalized() : SceneUp(spec);
   const int n = spec.num_joints();
   // The range each joint is sampled over.
   std::vector<double> lo(n), hi(n);
@@ -109,6 +120,8 @@ SceneBounds ComputeSceneBounds(const ModelSpec& spec) {
   }
 
   SceneBounds b;
+  b.up = up;
+  double lowest = std::numeric_limits<double>::infinity();  // along up
   b.min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   b.max = -b.min;
   std::vector<Pose> poses(spec.bodies.size());
@@ -123,6 +136,7 @@ SceneBounds ComputeSceneBounds(const ModelSpec& spec) {
         const Eigen::Vector3d w = body.Apply(c);
         b.min = b.min.cwiseMin(w);
         b.max = b.max.cwiseMax(w);
+        lowest = std::min(lowest, up.dot(w));
         b.points.push_back(w);
       }
     }
@@ -136,6 +150,7 @@ SceneBounds ComputeSceneBounds(const ModelSpec& spec) {
            {pose(link.body_a).Apply(link.point_a), pose(link.body_b).Apply(link.point_b)}) {
         b.min = b.min.cwiseMin(end - r);
         b.max = b.max.cwiseMax(end + r);
+        lowest = std::min(lowest, up.dot(end) - link.radius);
         b.points.push_back(end);
       }
     }
@@ -143,6 +158,7 @@ SceneBounds ComputeSceneBounds(const ModelSpec& spec) {
       for (const Pose& p : poses) {
         b.min = b.min.cwiseMin(p.position - Eigen::Vector3d::Constant(0.5));
         b.max = b.max.cwiseMax(p.position + Eigen::Vector3d::Constant(0.5));
+        lowest = std::min(lowest, up.dot(p.position) - 0.5);
       }
     }
   }
@@ -150,7 +166,7 @@ SceneBounds ComputeSceneBounds(const ModelSpec& spec) {
     b.min = Eigen::Vector3d::Constant(-0.5);
     b.max = Eigen::Vector3d::Constant(0.5);
   }
-  b.ground_z = std::min(0.0, b.min.z());
+  b.ground_z = std::isfinite(lowest) ? std::min(0.0, lowest) : std::min(0.0, up.dot(b.min));
   if (!spec.roads.empty()) {
     // A road is the ground: the ground plane lies under the road slabs (their contact height
     // less the slab depth), whatever the sampled joint ranges reach. The scene lowers it
@@ -161,8 +177,8 @@ SceneBounds ComputeSceneBounds(const ModelSpec& spec) {
     }
   }
   // The origin (axes) and the ground belong to the picture.
-  b.min = b.min.cwiseMin(Eigen::Vector3d(0, 0, b.ground_z));
-  b.max = b.max.cwiseMax(Eigen::Vector3d(0, 0, b.ground_z));
+  b.min = b.min.cwiseMin(b.ground_z * up);
+  b.max = b.max.cwiseMax(b.ground_z * up);
   return b;
 }
 
@@ -172,9 +188,11 @@ Camera FrameBounds(const SceneBounds& bounds, double aspect, double fov_deg, dou
   Camera cam;
   cam.fov_deg = fov_deg;
   cam.target = bounds.center();
-  const Eigen::Vector3d dir(std::cos(elevation_deg * deg) * std::cos(azimuth_deg * deg),
-                            std::cos(elevation_deg * deg) * std::sin(azimuth_deg * deg),
-                            std::sin(elevation_deg * deg));
+  cam.up = bounds.up;
+  const Eigen::Vector3d dir_display(std::cos(elevation_deg * deg) * std::cos(azimuth_deg * deg),
+                                    std::cos(elevation_deg * deg) * std::sin(azimuth_deg * deg),
+                                    std::sin(elevation_deg * deg));
+  const Eigen::Vector3d dir = WorldToDisplay(bounds.up).transpose() * dir_display;
   const double r = std::max(bounds.radius(), 1e-3);
   std::vector<Eigen::Vector3d> points = bounds.points;
   if (points.empty()) {
@@ -184,7 +202,7 @@ Camera FrameBounds(const SceneBounds& bounds, double aspect, double fov_deg, dou
                           (i & 4) ? bounds.max.z() : bounds.min.z());
     }
   }
-  points.emplace_back(0, 0, bounds.ground_z);
+  points.push_back(bounds.ground_z * bounds.up);
   // Bisect the distance at which every point just fits into 92% of the view.
   auto fits = [&](double d) {
     Camera c = cam;

@@ -1,8 +1,7 @@
 #pragma once
 /// Pinhole camera, viewports and the default camera that frames a model.
 ///
-/// Conventions: the world frame is the spec's (right-handed, metres, z up for every model
-/// so far). Pixel coordinates are x to the right and y down from the top-left corner of the
+/// Conventions: the world frame is the spec's (right-handed, metres, up is -gravity: SceneUp). Pixel coordinates are x to the right and y down from the top-left corner of the
 /// frame, with pixel (i, j) covering [i, i+1) x [j, j+1), so its centre is (i+0.5, j+0.5).
 
 #include <Eigen/Core>
@@ -42,9 +41,12 @@ Eigen::Vector4d ProjectToViewport(const Camera& camera, const Viewport& viewport
 /// Axis-aligned extents of a model's visuals (world frame, m) over the joint configurations
 /// the model can reach, plus the ground height under it.
 struct SceneBounds {
+  /// World direction that is up in the scene (unit): the ground is normal to it, the camera
+  /// looks down along it. SceneUp(spec) by default.
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d min = Eigen::Vector3d::Constant(-0.5);
   Eigen::Vector3d max = Eigen::Vector3d::Constant(0.5);
-  /// m: min(0, lowest visual point), or with road visuals the lowest road contact height less
+  /// m, height along `up`: min(0, lowest visual point along up), or with road visuals the lowest road contact height less
   /// its slab depth (RoadSlabDepth); the ground plane is drawn here.
   double ground_z = 0;
   /// World points the visuals' boxes reach (corners over the sampled configurations): the
@@ -61,13 +63,25 @@ struct SceneBounds {
 /// limits, else [-pi, pi] (revolute) or [-0.1, 0.1] m (prismatic). A spec without visuals
 /// and links gives a 1 m box around the body origins. Road ribbons only set the ground height
 /// (they run out of the picture as a road does; the camera frames the bodies).
-SceneBounds ComputeSceneBounds(const ModelSpec& spec);
+/// `up` (unit, world) sets the ground height; zero = SceneUp(spec).
+SceneBounds ComputeSceneBounds(const ModelSpec& spec,
+                               const Eigen::Vector3d& up = Eigen::Vector3d::Zero());
+
+/// The scene's up direction of a model: -gravity normalised, +z when its gravity is zero.
+Eigen::Vector3d SceneUp(const ModelSpec& spec);
+
+/// The rotation from world to the scene's display frame, in which `up` (unit) is +z: the
+/// shortest rotation taking `up` onto +z (identity for up = +z). Ground, grid, lights,
+/// shadows and the default camera's azimuth and elevation are defined in that frame.
+Eigen::Matrix3d WorldToDisplay(const Eigen::Vector3d& up);
 
 /// The eight corners of the local bounding box of a visual, in its body frame.
 void VisualCorners(const VisualSpec& visual, Eigen::Vector3d corners[8]);
 
 /// A camera that frames `bounds` in a viewport of the given aspect: looking at the centre of
-/// the bounds from `azimuth_deg` (about z, from +x) and `elevation_deg` above the horizon,
+/// the bounds from `azimuth_deg` (about bounds.up, from the display frame's +x, see
+/// WorldToDisplay) and `elevation_deg` above the horizon (the plane normal to bounds.up),
+/// with bounds.up up on screen,
 /// as close as keeps every point of `bounds.points` (else the box corners) and the origin
 /// inside 92% of the view.
 Camera FrameBounds(const SceneBounds& bounds, double aspect, double fov_deg = 35,
@@ -78,7 +92,8 @@ Camera FrameBounds(const SceneBounds& bounds, double aspect, double fov_deg = 35
 void FitClipPlanes(const SceneBounds& bounds, Camera* camera);
 
 /// The model's default camera: FrameBounds(ComputeSceneBounds(spec), aspect) — looking down
-/// at 35 degrees from the front right (azimuth -55 degrees), 35 degree vertical field of view.
+/// at 35 degrees from the front right (azimuth -55 degrees), 35 degree vertical field of view,
+/// up = SceneUp(spec) (a y-up model with gravity -y is seen with +y up, from +z and +x).
 Camera DefaultCamera(const ModelSpec& spec, double aspect = 16.0 / 9.0);
 
 }  // namespace lb

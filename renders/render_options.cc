@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include <cmath>
+#include <optional>
 
 #include "bench/core/error.h"
 
@@ -29,7 +30,87 @@ void CheckVector3(const std::vector<double>& v, const char* key, bool nonzero) {
   }
 }
 
+void CheckColour(const std::vector<double>& v, const std::string& key) {
+  if (v.size() != 4) {
+    throw ConfigError(fmt::format("{}: needs 4 values [r, g, b, a] in 0..1, got {} values", key,
+                                  v.size()));
+  }
+  for (double c : v) {
+    if (!(c >= 0 && c <= 1)) {
+      throw ConfigError(fmt::format("{} = [{}]: each component must be in 0..1", key,
+                                    fmt::join(v, ", ")));
+    }
+  }
+}
+
+// Three finite numbers: the array's values, else nullopt (the table lacks the key: `fallback`).
+std::optional<std::vector<double>> TomlVector3(const toml::table& t, const char* key,
+                                               std::vector<double> fallback) {
+  const toml::node* node = t.get(key);
+  if (!node) return fallback;
+  const toml::array* arr = node->as_array();
+  if (!arr || arr->size() != 3) return std::nullopt;
+  std::vector<double> out;
+  for (const toml::node& e : *arr) {
+    const std::optional<double> v = e.value<double>();
+    if (!v || !std::isfinite(*v)) return std::nullopt;
+    out.push_back(*v);
+  }
+  return out;
+}
+
 }  // namespace
+
+void PlaneVisual::Validate() const {
+  if (point.size() != 3) {
+    throw ConfigError(fmt::format("point: needs 3 values [x, y, z] (m), got {} values",
+                                  point.size()));
+  }
+  if (normal.size() != 3) {
+    throw ConfigError(fmt::format("normal: needs 3 values [x, y, z], got {} values",
+                                  normal.size()));
+  }
+  for (double x : point) {
+    if (!std::isfinite(x)) {
+      throw ConfigError(fmt::format("point = [{}]: values must be finite", fmt::join(point, ", ")));
+    }
+  }
+  for (double x : normal) {
+    if (!std::isfinite(x)) {
+      throw ConfigError(
+          fmt::format("normal = [{}]: values must be finite", fmt::join(normal, ", ")));
+    }
+  }
+  if (std::hypot(normal[0], normal[1], normal[2]) < 1e-12) {
+    throw ConfigError(fmt::format(
+        "normal = [{}]: zero length; the plane needs a non-zero normal direction, e.g. "
+        "[0, 0, 1]",
+        fmt::join(normal, ", ")));
+  }
+  if (!(size >= 0) || !std::isfinite(size)) {
+    throw ConfigError(
+        fmt::format("size = {:g}: must be >= 0 m (0 = the scene radius)", size));
+  }
+  CheckColour(rgba, "rgba");
+}
+
+void WithControllerPlanes(const std::string& controller_type,
+                          const toml::table& controller_params, RenderOptions* options) {
+  if (controller_type != "virtual_wall" || !options->planes.empty()) return;
+  if (const toml::node* position = controller_params.get("position")) {
+    const toml::array* arr = position->as_array();
+    if (!arr || arr->size() != 3) return;  // a 1-D or 2-D wall: no plane in space
+  }
+  const std::optional<std::vector<double>> point =
+      TomlVector3(controller_params, "point", {0, 0, 0});
+  const std::optional<std::vector<double>> normal =
+      TomlVector3(controller_params, "normal", {0, 0, 1});
+  if (!point || !normal || std::hypot((*normal)[0], (*normal)[1], (*normal)[2]) < 1e-12) return;
+  PlaneVisual plane;
+  plane.point = *point;
+  plane.normal = *normal;
+  options->planes.push_back(plane);
+}
 
 void RenderOptions::Validate() const {
   if (!(fps > 0) || !(fps <= 240)) {
@@ -88,6 +169,26 @@ void RenderOptions::Validate() const {
   }
   if (crf < 0 || crf > 51) {
     throw ConfigError(fmt::format("render.crf = {}: allowed are 0..51 (x264)", crf));
+  }
+  for (size_t i = 0; i < planes.size(); ++i) {
+    try {
+      planes[i].Validate();
+    } catch (const ConfigError& e) {
+      throw ConfigError(fmt::format("render.planes[{}].{}", i, e.what()));
+    }
+  }
+  for (size_t i = 0; i < trace.size(); ++i) {
+    if (trace[i].empty()) {
+      throw ConfigError(fmt::format(
+          "render.trace[{}] = \"\": needs the name of a point of the model (PointSpec), e.g. "
+          "\"tool\"",
+          i));
+    }
+  }
+  CheckColour(trace_rgba, "render.trace_rgba");
+  if (!(trace_width > 0) || !(trace_width <= 50)) {
+    throw ConfigError(
+        fmt::format("render.trace_width = {:g}: must be > 0 and <= 50 px", trace_width));
   }
   if (trace_window < 0) {
     throw ConfigError(fmt::format("render.trace_window = {:g}: must be >= 0 s", trace_window));

@@ -138,6 +138,47 @@ FrameSequence ReconstructFrames(const ModelSpec& spec, const Recording& rec,
   return frames;
 }
 
+std::vector<int> TracePoints(const ModelSpec& spec, const RenderOptions& options) {
+  std::vector<int> out;
+  for (size_t i = 0; i < options.trace.size(); ++i) {
+    const std::string& name = options.trace[i];
+    int found = -1;
+    for (size_t p = 0; p < spec.points.size(); ++p) {
+      if (spec.points[p].name == name) found = static_cast<int>(p);
+    }
+    if (found < 0) {
+      std::string known;
+      for (const PointSpec& p : spec.points) known += (known.empty() ? "" : ", ") + p.name;
+      throw ConfigError(fmt::format(
+          "render.trace[{}] = \"{}\": model '{}' has no point of that name; its points "
+          "(PointSpec, traced from their body poses): {}",
+          i, name, spec.name, known.empty() ? "(none: this model cannot draw traces)" : known));
+    }
+    out.push_back(found);
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector3d> RecordedPointPath(const ModelSpec& spec, int point,
+                                               const Recording* rec, double t,
+                                               const Eigen::Vector3d& current, double min_step) {
+  std::vector<Eigen::Vector3d> path;
+  if (!rec || point < 0 || point >= static_cast<int>(spec.points.size())) return path;
+  const std::string& name = spec.points[point].name;
+  const int cx = FindChannel(*rec, "x/" + name + "/x");
+  const int cy = FindChannel(*rec, "x/" + name + "/y");
+  const int cz = FindChannel(*rec, "x/" + name + "/z");
+  if (cx < 0 || cy < 0 || cz < 0) return path;
+  for (size_t r = 0; r < rec->rows() && rec->time[r] <= t + 1e-12; ++r) {
+    const Eigen::Vector3d p(rec->columns[cx][r], rec->columns[cy][r], rec->columns[cz][r]);
+    if (!p.allFinite()) continue;
+    if (!path.empty() && (p - path.back()).norm() < min_step) continue;
+    path.push_back(p);
+  }
+  path.push_back(current);
+  return path;
+}
+
 // ---- FrameComposer ----
 
 FrameComposer::FrameComposer(const ModelSpec& spec, const RenderOptions& options, int tiles,
@@ -153,6 +194,19 @@ FrameComposer::FrameComposer(const ModelSpec& spec, const RenderOptions& options
   style.grid = options.ground;
   style.axes = options.axes;
   style.shadows = options.shadows;
+  if (!options.up.empty()) style.up = Eigen::Vector3d(options.up[0], options.up[1], options.up[2]);
+  for (const PlaneVisual& plane : options.planes) {
+    ScenePlane p;
+    p.point = Eigen::Vector3d(plane.point[0], plane.point[1], plane.point[2]);
+    p.normal = Eigen::Vector3d(plane.normal[0], plane.normal[1], plane.normal[2]);
+    p.size = plane.size;
+    p.rgba = Eigen::Vector4d(plane.rgba[0], plane.rgba[1], plane.rgba[2], plane.rgba[3]);
+    style.planes.push_back(p);
+  }
+  spec_ = spec;
+  trace_points_ = TracePoints(spec, options);
+  frame_paths_.assign(tiles_, std::vector<std::vector<Eigen::Vector3d>>(trace_points_.size()));
+  frame_path_t_.assign(tiles_, -std::numeric_limits<double>::infinity());
   scene_ = std::make_unique<SceneRenderer>(spec, width_, height_, options.antialias, style,
                                            std::move(roads));
   if (options.antialias > 1 && scene_->samples() < options.antialias) {
@@ -217,11 +271,41 @@ Viewport FrameComposer::tile_viewport(int i) const {
   return Viewport{x, 0, i == tiles_ - 1 ? scene_width_ - x : w, height_};
 }
 
+void FrameComposer::UpdateTraces(int tile, double t, const std::vector<Pose>& poses) {
+  std::vector<ScenePolyline>& lines = scene_->polylines();
+  lines.resize(trace_points_.size());
+  if (t < frame_path_t_[tile]) {
+    for (auto& path : frame_paths_[tile]) path.clear();  // time went back: a new pass
+  }
+  frame_path_t_[tile] = t;
+  const Recording* rec =
+      tile < static_cast<int>(trace_recordings_.size()) ? trace_recordings_[tile] : nullptr;
+  const double min_step = 1e-4 * std::max(scene_->bounds().radius(), 1e-3);
+  for (size_t k = 0; k < trace_points_.size(); ++k) {
+    const PointSpec& point = spec_.points[trace_points_[k]];
+    const Pose body = point.body >= 0 && point.body < static_cast<int>(poses.size())
+                          ? poses[point.body]
+                          : Pose{};
+    const Eigen::Vector3d current = body.Apply(point.point);
+    ScenePolyline& line = lines[k];
+    line.rgba = Eigen::Vector4d(options_.trace_rgba[0], options_.trace_rgba[1],
+                                options_.trace_rgba[2], options_.trace_rgba[3]);
+    line.width_px = options_.trace_width;
+    line.points = RecordedPointPath(spec_, trace_points_[k], rec, t, current, min_step);
+    if (line.points.empty()) {
+      std::vector<Eigen::Vector3d>& path = frame_paths_[tile][k];
+      path.push_back(current);
+      line.points = path;
+    }
+  }
+}
+
 void FrameComposer::Compose(double t, const std::vector<const std::vector<Pose>*>& tile_poses,
                             Image* out) {
   for (int i = 0; i < tiles_; ++i) {
     const std::vector<Pose>& poses =
         i < static_cast<int>(tile_poses.size()) && tile_poses[i] ? *tile_poses[i] : no_poses_;
+    if (!trace_points_.empty()) UpdateTraces(i, t, poses);
     scene_->Draw(poses, target_.get(), tile_viewport(i), t);
   }
   const FontSizes& f = fonts_;
@@ -252,9 +336,8 @@ void FrameComposer::Compose(double t, const std::vector<const std::vector<Pose>*
     // Axis names at the tips of the world axes.
     const double len = scene_->axis_length();
     if (len > 0) {
-      const double g = scene_->bounds().ground_z;
-      const Eigen::Vector3d tips[3] = {
-          {1.12 * len, 0, g}, {0, 1.12 * len, g}, {0, 0, g + 1.08 * len}};
+      const Eigen::Vector3d tips[3] = {scene_->AxisTip(0), scene_->AxisTip(1),
+                                       scene_->AxisTip(2)};
       const Rgba colours[3] = {
           {0.75f, 0.16f, 0.14f, 1}, {0.13f, 0.52f, 0.20f, 1}, {0.17f, 0.29f, 0.75f, 1}};
       const char* names[3] = {"x", "y", "z"};
@@ -393,6 +476,7 @@ RunRenderer::RunRenderer(const ModelSpec& spec, const RenderOptions& options, Ru
       dir_(std::move(dir)),
       frames_(static_cast<int>(spec.bodies.size())) {
   options_.Validate();
+  TracePoints(spec_, options_);  // unknown render.trace points fail before the run
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   if (ec) throw RenderError(fmt::format("{}: cannot create: {}", dir_, ec.message()));
@@ -456,6 +540,7 @@ RenderResult RunRenderer::Finish(const Recording& rec, const UnitMap& units) {
                                                    EndTime(info_, rec), options_.trace_window));
   }
   composer.SetCaption(CaptionInfo{info_.scenario, info_.model, info_.engine, options_.speed});
+  composer.SetTraceRecordings({&rec});
   std::vector<Pose> poses;
   RenderResult result =
       Produce(&composer, options_, dir_ + "/video.mp4", dir_ + "/frames", dir_ + "/poster.png",
@@ -528,6 +613,9 @@ RenderResult RenderParity(const ModelSpec& spec, const RenderOptions& options, c
   }
   composer.SetCaption(CaptionInfo{info.scenario, info.model, "", options.speed});
   composer.SetTileLabels(labels);
+  std::vector<const Recording*> trace_recordings;
+  for (const ParityInput& e : engines) trace_recordings.push_back(e.recording);
+  composer.SetTraceRecordings(trace_recordings);
   std::vector<std::vector<Pose>> poses(n);
   const std::string stem =
       path.size() > 4 && path.ends_with(".mp4") ? path.substr(0, path.size() - 4) : path;

@@ -75,6 +75,20 @@ FrameSequence ReconstructFrames(const ModelSpec& spec, const Recording& rec,
 std::vector<RoadProfile> RoadProfiles(const ModelSpec& spec, const Recording& rec,
                                       std::vector<std::string>* notes);
 
+/// The spec point index of every render.trace name. Throws ConfigError naming
+/// render.trace[i] and the unknown name, and listing the model's points, when a name is not a
+/// PointSpec of `spec`.
+std::vector<int> TracePoints(const ModelSpec& spec, const RenderOptions& options);
+
+/// The world path of spec point `point` up to simulated time `t` (s): the recorded truth
+/// x/<name>/x, x/<name>/y, x/<name>/z at every row with time <= t when `rec` has all three
+/// (every recorded tick between the frames), followed by `current` (the frame's own position);
+/// an empty result when `rec` lacks them (the caller accumulates frame positions instead).
+/// Rows closer than `min_step` (m) to the last kept point are skipped.
+std::vector<Eigen::Vector3d> RecordedPointPath(const ModelSpec& spec, int point,
+                                               const Recording* rec, double t,
+                                               const Eigen::Vector3d& current, double min_step);
+
 /// The run a video shows.
 struct RunInfo {
   std::string scenario;  ///< Scenario name (caption, plot titles).
@@ -101,6 +115,12 @@ class FrameComposer {
   void SetCaption(const CaptionInfo& caption) { caption_ = caption; }
   /// Labels drawn under each tile (engine names in parity videos).
   void SetTileLabels(std::vector<std::string> labels) { tile_labels_ = std::move(labels); }
+  /// The recording of each tile, for render.trace: a point's path then follows every
+  /// recorded row of x/<point>/x|y|z up to the frame's time; without them (or without a
+  /// recording) the path joins the positions of the frames composed so far.
+  void SetTraceRecordings(std::vector<const Recording*> recordings) {
+    trace_recordings_ = std::move(recordings);
+  }
 
   /// Renders the frame at simulated time `t` with `tile_poses[i]` for tile i into `out`.
   /// With options.overlay false and one tile this is the scene alone.
@@ -116,6 +136,8 @@ class FrameComposer {
 
  private:
   void Layout();
+  // Fills the scene's polylines with tile i's traces up to time t.
+  void UpdateTraces(int tile, double t, const std::vector<Pose>& poses);
 
   RenderOptions options_;
   int width_, height_, tiles_;
@@ -132,6 +154,11 @@ class FrameComposer {
   std::vector<std::string> tile_labels_;
   std::vector<std::string> notes_;
   std::vector<Pose> no_poses_;  // for tiles given no poses
+  ModelSpec spec_;
+  std::vector<int> trace_points_;                          // spec point per render.trace name
+  std::vector<const Recording*> trace_recordings_;         // per tile (may be shorter)
+  std::vector<std::vector<std::vector<Eigen::Vector3d>>> frame_paths_;  // [tile][trace]
+  std::vector<double> frame_path_t_;                       // per tile: last time added
   FontSizes fonts_;
   PixelRect panel_rect_;
   int scene_width_ = 0;

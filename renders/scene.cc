@@ -45,6 +45,7 @@ uniform int u_fade_on;
 uniform vec2 u_fade_center;
 uniform vec2 u_fade;
 uniform vec3 u_background;
+uniform vec3 u_up;
 out vec4 frag;
 void main() {
   if (u_mode != 0) {
@@ -56,7 +57,7 @@ void main() {
   if (dot(n, v) < 0.0) n = -n;
   float key = max(dot(n, u_key), 0.0);
   float fill = max(dot(n, u_fill), 0.0);
-  float hemi = 0.5 + 0.5 * n.z;
+  float hemi = 0.5 + 0.5 * dot(n, u_up);
   vec3 ambient = mix(vec3(0.30, 0.29, 0.28), vec3(0.46, 0.47, 0.50), hemi);
   vec3 h = normalize(u_key + v);
   float spec = key > 0.0 ? pow(max(dot(n, h), 0.0), 48.0) * 0.20 : 0.0;
@@ -73,11 +74,12 @@ void main() {
 constexpr const char* kGroundVertex = R"(#version 330 core
 layout(location = 0) in vec2 a_xy;
 uniform mat4 u_view_proj;
+uniform mat3 u_basis;
 uniform float u_z;
 out vec2 v_xy;
 void main() {
   v_xy = a_xy;
-  gl_Position = u_view_proj * vec4(a_xy, u_z, 1.0);
+  gl_Position = u_view_proj * vec4(u_basis * vec3(a_xy, u_z), 1.0);
 }
 )";
 
@@ -135,8 +137,8 @@ Eigen::Vector3d LightDir(double azimuth, double elevation) {
 struct SceneRenderer::Programs {
   gl::Program body, ground;
   int b_model, b_view_proj, b_color, b_eye, b_key, b_fill, b_mode, b_fade_on, b_fade_center,
-      b_fade, b_background;
-  int g_view_proj, g_z, g_ground, g_minor_color, g_major_color, g_background, g_minor, g_major,
+      b_fade, b_background, b_up;
+  int g_view_proj, g_basis, g_z, g_ground, g_minor_color, g_major_color, g_background, g_minor, g_major,
       g_grid, g_center, g_fade;
 };
 
@@ -155,7 +157,8 @@ SceneRenderer::SceneRenderer(const ModelSpec& spec, int width, int height, int s
       height_(height),
       samples_(samples > 1 ? std::min(samples, MaxSamples()) : 0),
       roads_(std::move(roads)) {
-  bounds_ = ComputeSceneBounds(spec_);
+  bounds_ = ComputeSceneBounds(spec_, style_.up);
+  to_display_ = WorldToDisplay(bounds_.up);
   // World axes at the origin would stand inside a road slab (the road is the ground).
   if (!spec_.roads.empty()) style_.axes = false;
   roads_.resize(spec_.roads.size());
@@ -169,6 +172,11 @@ SceneRenderer::SceneRenderer(const ModelSpec& spec, int width, int height, int s
   }
   camera_ = FrameBounds(bounds_, static_cast<double>(width) / std::max(height, 1));
   const double r = std::max(bounds_.radius(), 1e-3);
+  for (ScenePlane& plane : style_.planes) {
+    if (!(plane.size > 0)) plane.size = r;
+    plane.normal = plane.normal.norm() > 1e-12 ? plane.normal.normalized()
+                                                : Eigen::Vector3d::UnitZ();
+  }
 
   // One vertex/index buffer for every visual and the axes; one draw per item.
   Mesh all;
@@ -198,7 +206,9 @@ SceneRenderer::SceneRenderer(const ModelSpec& spec, int width, int height, int s
       box.size = Eigen::Vector3d::Constant(t);
       box.size[a] = length;
       box.pose.position[a] = 0.5 * length;
-      box.pose.position.z() += bounds_.ground_z + (a == 2 ? 0.0 : 0.5 * t);
+      // On the ground under the origin; the horizontal axes lie on it.
+      const bool vertical = std::abs(bounds_.up[a]) > 0.99;
+      box.pose.position += (bounds_.ground_z + (vertical ? 0.0 : 0.5 * t)) * bounds_.up;
       add_item(VisualMesh(box), -1, colors[a], false, box);
     }
   }
@@ -218,8 +228,9 @@ SceneRenderer::SceneRenderer(const ModelSpec& spec, int width, int height, int s
   glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
                         reinterpret_cast<void*>(3 * sizeof(float)));
 
-  // The ground: a square around the model, faded out well inside its edges.
-  const Eigen::Vector3d c = bounds_.center();
+  // The ground: a square around the model (display frame: up is +z), faded out well inside
+  // its edges.
+  const Eigen::Vector3d c = to_display_ * bounds_.center();
   const float e = static_cast<float>(6 * r);
   const float cx = static_cast<float>(c.x()), cy = static_cast<float>(c.y());
   const float quad[] = {cx - e, cy - e, cx + e, cy - e, cx + e, cy + e,
@@ -257,8 +268,10 @@ SceneRenderer::SceneRenderer(const ModelSpec& spec, int width, int height, int s
   p.b_fade_center = p.body.Uniform("u_fade_center");
   p.b_fade = p.body.Uniform("u_fade");
   p.b_background = p.body.Uniform("u_background");
+  p.b_up = p.body.Uniform("u_up");
   p.ground = gl::Program("scene ground", kGroundVertex, kGroundFragment);
   p.g_view_proj = p.ground.Uniform("u_view_proj");
+  p.g_basis = p.ground.Uniform("u_basis");
   p.g_z = p.ground.Uniform("u_z");
   p.g_ground = p.ground.Uniform("u_ground");
   p.g_minor_color = p.ground.Uniform("u_minor_color");
@@ -277,22 +290,26 @@ SceneRenderer::~SceneRenderer() {
   target_.reset();
   layer_.reset();
   programs_.reset();
-  const GLuint buffers[] = {vbo_, ibo_, ground_vbo_, frame_vbo_, frame_ibo_};
-  glDeleteBuffers(5, buffers);
-  const GLuint arrays[] = {vao_, ground_vao_, frame_vao_};
-  glDeleteVertexArrays(3, arrays);
+  const GLuint buffers[] = {vbo_,       ibo_,        ground_vbo_, frame_vbo_,
+                            frame_ibo_, overlay_vbo_, overlay_ibo_};
+  glDeleteBuffers(7, buffers);
+  const GLuint arrays[] = {vao_, ground_vao_, frame_vao_, overlay_vao_};
+  glDeleteVertexArrays(4, arrays);
 }
 
 void SceneRenderer::SetCamera(const Camera& camera) {
   camera_ = camera;
   layer_.reset();
-  // Lights follow the camera's azimuth so every view is lit from its front left.
-  const Eigen::Vector3d to_eye = camera_.eye - camera_.target;
+  // Lights follow the camera's azimuth so every view is lit from its front left (display
+  // frame: up is +z; the lights are kept in world coordinates).
+  const Eigen::Vector3d to_eye = to_display_ * (camera_.eye - camera_.target);
   const double cam_az = std::atan2(to_eye.y(), to_eye.x()) * 180 / std::numbers::pi;
-  key_light_ = LightDir(cam_az + 40, 62);
-  fill_light_ = LightDir(cam_az - 30, 15);
-  // Planar projection along the key light onto the ground, just above it.
-  const Eigen::Vector3d& k = key_light_;
+  const Eigen::Vector3d key_display = LightDir(cam_az + 40, 62);
+  key_light_ = to_display_.transpose() * key_display;
+  fill_light_ = to_display_.transpose() * LightDir(cam_az - 30, 15);
+  // Planar projection along the key light onto the ground, just above it (display frame),
+  // conjugated into the world frame.
+  const Eigen::Vector3d& k = key_display;
   const double g = bounds_.ground_z;
   shadow_matrix_.setIdentity();
   shadow_matrix_(0, 2) = -k.x() / k.z();
@@ -301,6 +318,9 @@ void SceneRenderer::SetCamera(const Camera& camera) {
   shadow_matrix_(1, 3) = g * k.y() / k.z();
   shadow_matrix_(2, 2) = 0;
   shadow_matrix_(2, 3) = g + 1e-3 * std::max(bounds_.radius(), 1e-3);
+  Eigen::Matrix4d r = Eigen::Matrix4d::Identity();
+  r.block<3, 3>(0, 0) = to_display_;
+  shadow_matrix_ = r.transpose() * shadow_matrix_ * r;
 }
 
 bool SceneRenderer::moving(const Item& item) const {
@@ -434,6 +454,184 @@ void SceneRenderer::DrawFrameItems(bool shadow_pass) {
   glBindVertexArray(vao_);
 }
 
+void SceneRenderer::BuildOverlayMesh(int viewport_height, Mesh* mesh,
+                                     std::vector<FrameItem>* items, int* translucent_first) const {
+  mesh->vertices.clear();
+  mesh->indices.clear();
+  items->clear();
+  const auto begin = [&](const Eigen::Vector4d& rgba) {
+    FrameItem item;
+    item.first = static_cast<int>(mesh->indices.size());
+    item.rgba = rgba;
+    items->push_back(item);
+  };
+  const auto end = [&] {
+    items->back().count = static_cast<int>(mesh->indices.size()) - items->back().first;
+  };
+  const auto quad = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                        const Eigen::Vector3d& c, const Eigen::Vector3d& d,
+                        const Eigen::Vector3d& n) {
+    const uint32_t ia = mesh->Add(a, n), ib = mesh->Add(b, n), ic = mesh->Add(c, n),
+                   id = mesh->Add(d, n);
+    mesh->Triangle(ia, ib, ic);
+    mesh->Triangle(ia, ic, id);
+  };
+  // Polylines: one screen-facing quad per segment, half the line width wide on each side at
+  // the segment ends' depths (world metres per pixel = depth * 2 tan(fov / 2) / height).
+  const Eigen::Vector3d eye = camera_.eye;
+  const Eigen::Vector3d forward = (camera_.target - camera_.eye).normalized();
+  const double metres_per_px_per_depth =
+      2 * std::tan(camera_.fov_deg * std::numbers::pi / 360) / std::max(viewport_height, 1);
+  for (const ScenePolyline& line : polylines_) {
+    if (line.points.size() < 2) continue;
+    begin(line.rgba);
+    for (size_t i = 0; i + 1 < line.points.size(); ++i) {
+      const Eigen::Vector3d& a = line.points[i];
+      const Eigen::Vector3d& b = line.points[i + 1];
+      const Eigen::Vector3d d = b - a;
+      if (d.squaredNorm() < 1e-24) continue;
+      Eigen::Vector3d side = d.cross(0.5 * (a + b) - eye);
+      if (side.norm() < 1e-15) continue;  // seen end-on
+      side.normalize();
+      const double half = 0.5 * line.width_px * metres_per_px_per_depth;
+      const double ha = half * std::max((a - eye).dot(forward), 1e-6);
+      const double hb = half * std::max((b - eye).dot(forward), 1e-6);
+      const Eigen::Vector3d n = (eye - a).normalized();
+      quad(a - ha * side, b - hb * side, b + hb * side, a + ha * side, n);
+    }
+    end();
+  }
+  // Planes: the outlines (opaque, a darker shade), then the fills inside them (translucent).
+  const auto basis = [](const ScenePlane& plane, Eigen::Vector3d* u, Eigen::Vector3d* v) {
+    const Eigen::Vector3d& n = plane.normal;
+    Eigen::Index axis;
+    n.cwiseAbs().minCoeff(&axis);
+    *u = n.cross(Eigen::Vector3d::Unit(axis)).normalized();
+    *v = n.cross(*u);
+  };
+  for (const ScenePlane& plane : style_.planes) {
+    Eigen::Vector3d u, v;
+    basis(plane, &u, &v);
+    const double h = 0.5 * plane.size, w = PlaneOutlineWidth(plane.size);
+    const Eigen::Vector3d& c = plane.point;
+    begin(Eigen::Vector4d(0.6 * plane.rgba.x(), 0.6 * plane.rgba.y(), 0.6 * plane.rgba.z(), 1));
+    const Eigen::Vector3d su[4] = {u, v, -u, -v}, sv[4] = {v, -u, -v, u};
+    for (int k = 0; k < 4; ++k) {
+      // Side k: from corner (su + sv) h to (su - sv) h, inner edge at h - w.
+      const Eigen::Vector3d o1 = c + h * (su[k] + sv[k]), o2 = c + h * (su[k] - sv[k]);
+      const Eigen::Vector3d i1 = c + (h - w) * (su[k] + sv[k]),
+                            i2 = c + (h - w) * (su[k] - sv[k]);
+      quad(o1, o2, i2, i1, plane.normal);
+    }
+    end();
+  }
+  if (translucent_first) *translucent_first = static_cast<int>(items->size());
+  for (const ScenePlane& plane : style_.planes) {
+    Eigen::Vector3d u, v;
+    basis(plane, &u, &v);
+    const double h = 0.5 * plane.size - PlaneOutlineWidth(plane.size);
+    const Eigen::Vector3d& c = plane.point;
+    begin(plane.rgba);
+    quad(c - h * u - h * v, c + h * u - h * v, c + h * u + h * v, c - h * u + h * v,
+         plane.normal);
+    end();
+  }
+}
+
+Mesh SceneRenderer::OverlayMesh(int viewport_height, int* translucent_first) const {
+  Mesh mesh;
+  std::vector<FrameItem> items;
+  int first = 0;
+  BuildOverlayMesh(viewport_height, &mesh, &items, &first);
+  if (translucent_first) {
+    *translucent_first = first < static_cast<int>(items.size())
+                             ? items[first].first
+                             : static_cast<int>(mesh.indices.size());
+  }
+  return mesh;
+}
+
+void SceneRenderer::UpdateOverlay(int viewport_height) {
+  BuildOverlayMesh(viewport_height, &overlay_mesh_, &overlay_items_,
+                   &overlay_translucent_first_);
+  overlay_empty_ = overlay_mesh_.vertex_count() == 0;
+  overlay_min_ = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  overlay_max_ = -overlay_min_;
+  for (int i = 0; i < overlay_mesh_.vertex_count(); ++i) {
+    const float* v = &overlay_mesh_.vertices[6 * i];
+    const Eigen::Vector3d p(v[0], v[1], v[2]);
+    overlay_min_ = overlay_min_.cwiseMin(p);
+    overlay_max_ = overlay_max_.cwiseMax(p);
+  }
+  if (overlay_empty_) return;
+  if (overlay_vao_ == 0) {
+    glGenVertexArrays(1, &overlay_vao_);
+    glGenBuffers(1, &overlay_vbo_);
+    glGenBuffers(1, &overlay_ibo_);
+    glBindVertexArray(overlay_vao_);
+    glBindBuffer(GL_ARRAY_BUFFER, overlay_vbo_);
+    glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, overlay_ibo_);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, 6 * sizeof(float),
+                          reinterpret_cast<void*>(3 * sizeof(float)));
+  }
+  glBindVertexArray(overlay_vao_);
+  // A trace grows every frame: the storage doubles when outgrown (rendering runs after the
+  // simulation, never in the step loop).
+  const size_t vbytes = overlay_mesh_.vertices.size() * sizeof(float);
+  const size_t ibytes = overlay_mesh_.indices.size() * sizeof(uint32_t);
+  glBindBuffer(GL_ARRAY_BUFFER, overlay_vbo_);
+  if (vbytes > overlay_vbo_bytes_) {
+    overlay_vbo_bytes_ = std::max(vbytes, 2 * overlay_vbo_bytes_);
+    glBufferData(GL_ARRAY_BUFFER, overlay_vbo_bytes_, nullptr, GL_DYNAMIC_DRAW);
+  }
+  glBufferSubData(GL_ARRAY_BUFFER, 0, vbytes, overlay_mesh_.vertices.data());
+  if (ibytes > overlay_ibo_bytes_) {
+    overlay_ibo_bytes_ = std::max(ibytes, 2 * overlay_ibo_bytes_);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, overlay_ibo_bytes_, nullptr, GL_DYNAMIC_DRAW);
+  }
+  glBufferSubData(GL_ELEMENT_ARRAY_BUFFER, 0, ibytes, overlay_mesh_.indices.data());
+  glBindVertexArray(0);
+}
+
+void SceneRenderer::DrawOverlay() {
+  if (overlay_empty_) return;
+  const Programs& p = *programs_;
+  glBindVertexArray(overlay_vao_);
+  gl::SetMatrix(p.b_model, Eigen::Matrix4d::Identity());  // world frame
+  glUniform1i(p.b_mode, 1);                                // flat colour
+  // Pulled slightly towards the camera: a wall in the ground plane still shows.
+  glEnable(GL_POLYGON_OFFSET_FILL);
+  glPolygonOffset(0.0f, -4.0f);
+  const auto draw = [&](const FrameItem& item) {
+    gl::SetVec4(p.b_color, item.rgba);
+    glDrawElements(GL_TRIANGLES, item.count, GL_UNSIGNED_INT,
+                   reinterpret_cast<void*>(item.first * sizeof(uint32_t)));
+  };
+  // Opaque: traces and plane outlines.
+  for (int k = 0; k < overlay_translucent_first_; ++k) draw(overlay_items_[k]);
+  // Translucent fills after every opaque thing: blended, no depth writes, both sides.
+  glEnable(GL_BLEND);
+  glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  glDepthMask(GL_FALSE);
+  for (size_t k = overlay_translucent_first_; k < overlay_items_.size(); ++k) {
+    draw(overlay_items_[k]);
+  }
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  glDisable(GL_POLYGON_OFFSET_FILL);
+  glUniform1i(p.b_mode, style_.lighting ? 0 : 1);
+  glBindVertexArray(vao_);
+}
+
+Eigen::Vector3d SceneRenderer::AxisTip(int a) const {
+  const Eigen::Vector3d e = Eigen::Vector3d::Unit(a);
+  const bool vertical = std::abs(bounds_.up[a]) > 0.99;
+  return bounds_.ground_z * bounds_.up + (vertical ? 1.08 : 1.12) * axis_length() * e;
+}
+
 void SceneRenderer::SetFrameUniforms() {
   const Programs& p = *programs_;
   p.body.Use();
@@ -446,6 +644,7 @@ void SceneRenderer::SetFrameUniforms() {
   const double r = std::max(bounds_.radius(), 1e-3);
   glUniform2f(p.b_fade, static_cast<float>(1.6 * r), static_cast<float>(4.5 * r));
   gl::SetVec3(p.b_background, style_.background);
+  gl::SetVec3(p.b_up, bounds_.up);
 }
 
 void SceneRenderer::EnsureLayer(int w, int h) {
@@ -491,6 +690,8 @@ void SceneRenderer::DrawStill(RenderTarget* target) {
   if (style_.ground) {
     p.ground.Use();
     gl::SetMatrix(p.g_view_proj, view_proj);
+    const Eigen::Matrix3f basis = to_display_.transpose().cast<float>();
+    glUniformMatrix3fv(p.g_basis, 1, GL_FALSE, basis.data());
     glUniform1f(p.g_z, static_cast<float>(bounds_.ground_z));
     gl::SetVec3(p.g_ground, bg.cwiseProduct(Eigen::Vector3d(0.925, 0.925, 0.93)));
     gl::SetVec3(p.g_minor_color, bg * 0.85);
@@ -499,7 +700,7 @@ void SceneRenderer::DrawStill(RenderTarget* target) {
     glUniform1f(p.g_minor, static_cast<float>(minor_));
     glUniform1f(p.g_major, static_cast<float>(major_));
     glUniform1i(p.g_grid, style_.grid ? 1 : 0);
-    const Eigen::Vector3d c = bounds_.center();
+    const Eigen::Vector3d c = to_display_ * bounds_.center();
     glUniform2f(p.g_center, static_cast<float>(c.x()), static_cast<float>(c.y()));
     glUniform2f(p.g_fade, static_cast<float>(1.6 * r), static_cast<float>(4.5 * r));
     glBindVertexArray(ground_vao_);
@@ -540,13 +741,19 @@ PixelRect SceneRenderer::DirtyRect(const std::vector<Pose>& poses, int w, int h)
       if (!add(body.Apply(c))) return PixelRect{0, 0, w, h};
     }
   }
-  if (has_frame_items() && !frame_mesh_empty_) {
+  const auto add_box = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
     for (int i = 0; i < 8; ++i) {
-      const Eigen::Vector3d c((i & 1) ? frame_max_.x() : frame_min_.x(),
-                              (i & 2) ? frame_max_.y() : frame_min_.y(),
-                              (i & 4) ? frame_max_.z() : frame_min_.z());
-      if (!add(c)) return PixelRect{0, 0, w, h};
+      const Eigen::Vector3d c((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(),
+                              (i & 4) ? hi.z() : lo.z());
+      if (!add(c)) return false;
     }
+    return true;
+  };
+  if (has_frame_items() && !frame_mesh_empty_ && !add_box(frame_min_, frame_max_)) {
+    return PixelRect{0, 0, w, h};
+  }
+  if (has_overlay() && !overlay_empty_ && !add_box(overlay_min_, overlay_max_)) {
+    return PixelRect{0, 0, w, h};
   }
   if (!any) return {};
   // Two pixels of margin for the multisample footprint and rounding.
@@ -590,6 +797,7 @@ void SceneRenderer::DrawMoving(const std::vector<Pose>& poses, double aspect, bo
   if (bodies) {
     glUniform1i(p.b_mode, style_.lighting ? 0 : 1);
     DrawItems(poses, view_proj, false, true);
+    if (has_overlay()) DrawOverlay();
   }
   glBindVertexArray(0);
   glDisable(GL_DEPTH_TEST);
@@ -599,6 +807,11 @@ void SceneRenderer::Draw(const std::vector<Pose>& body_poses, RenderTarget* targ
                          const Viewport& vp, double t) {
   EnsureLayer(vp.width, vp.height);
   if (has_frame_items()) UpdateFrameItems(body_poses, t);
+  if (has_overlay()) {
+    UpdateOverlay(vp.height);
+  } else {
+    overlay_empty_ = true;
+  }
   Layer& l = *layer_;
   const bool msaa = l.still != nullptr;
   RenderTarget& still = msaa ? *l.still : *l.still_ms;

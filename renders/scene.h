@@ -25,6 +25,27 @@
 
 namespace lb {
 
+/// A translucent square in the scene (a virtual wall): centred at `point`, normal to `normal`
+/// (unit), `size` m on a side; drawn after the opaque geometry, blended, without depth writes,
+/// from both sides, with an opaque outline of 1.5% of its size in a darker shade.
+struct ScenePlane {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   ///< m, world.
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< Unit, world.
+  double size = 0;                                    ///< m; 0 = the scene radius.
+  Eigen::Vector4d rgba = Eigen::Vector4d(0.30, 0.55, 0.95, 0.28);  ///< 0..1, alpha < 1.
+};
+
+/// Width of a ScenePlane's outline (m) for a square of side `size` (m): 1.5% of it.
+inline double PlaneOutlineWidth(double size) { return 0.015 * size; }
+
+/// A world polyline (a point's path) drawn as a screen-facing ribbon `width_px` pixels wide,
+/// flat colour, depth-tested against the bodies.
+struct ScenePolyline {
+  std::vector<Eigen::Vector3d> points;  ///< m, world, in drawing order.
+  Eigen::Vector4d rgba = Eigen::Vector4d(0.85, 0.20, 0.45, 1.0);
+  double width_px = 2.5;
+};
+
 /// How the scene looks. Defaults: a light studio look (see renders/README.md).
 struct SceneStyle {
   Eigen::Vector3d background = Eigen::Vector3d(0.955, 0.960, 0.968);  ///< Linear RGB 0..1.
@@ -35,6 +56,9 @@ struct SceneStyle {
   bool shadows = true;     ///< Planar shadows of the bodies on the ground (key light).
   bool lighting = true;    ///< false: flat, unlit colours (exact spec colours, for tests).
   double axis_length = 0;  ///< m; 0 = 25% of the scene radius.
+  /// World up (ground normal, camera up); zero = SceneUp(spec): -gravity, +z without gravity.
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  std::vector<ScenePlane> planes;  ///< Translucent squares (virtual walls).
 };
 
 class SceneRenderer {
@@ -85,6 +109,19 @@ class SceneRenderer {
   /// Same inside `viewport` of a composed frame.
   Eigen::Vector2d ProjectPoint(const Eigen::Vector3d& world, const Viewport& viewport) const;
 
+  /// The polylines the next Draw()/Render() draws (point traces); the caller fills them per
+  /// frame. Their vertices, and the planes', are rebuilt each frame.
+  std::vector<ScenePolyline>& polylines() { return polylines_; }
+  /// The world mesh of the polylines (ribbons for the full frame Render() draws), the planes'
+  /// outlines and their fills, as the next Draw() builds it; `translucent_first` receives the
+  /// index where the translucent fills begin. For tests and tools; no GL.
+  Mesh OverlayMesh(int viewport_height, int* translucent_first = nullptr) const;
+
+  /// World point where the label of world axis a (0 x, 1 y, 2 z) is drawn.
+  Eigen::Vector3d AxisTip(int a) const;
+  /// The scene's up direction (unit, world).
+  const Eigen::Vector3d& up() const { return bounds_.up; }
+
   /// True if a world-fixed visual (a box around it) hides `world` from the camera (labels
   /// of the axes are skipped then).
   bool HiddenByFixedVisuals(const Eigen::Vector3d& world) const;
@@ -116,13 +153,21 @@ class SceneRenderer {
   // Rebuilds and uploads the frame mesh and its bounding box.
   void UpdateFrameItems(const std::vector<Pose>& poses, double t);
   void DrawFrameItems(bool shadow_pass);
+  // Polylines, plane outlines (opaque) and plane fills (translucent) for a viewport height.
+  void BuildOverlayMesh(int viewport_height, Mesh* mesh, std::vector<FrameItem>* items,
+                        int* translucent_first) const;
+  void UpdateOverlay(int viewport_height);
+  void DrawOverlay();
+  bool has_overlay() const { return !style_.planes.empty() || !polylines_.empty(); }
   // Screen rectangle (viewport pixels) of the moving bodies.
   PixelRect DirtyRect(const std::vector<Pose>& poses, int width, int height) const;
   // Moving shadows and/or bodies into the bound target (viewport and scissor set).
   void DrawMoving(const std::vector<Pose>& poses, double aspect, bool shadows, bool bodies);
   /// The planar-shadow pass of the still (moving = false) or moving items.
   void DrawShadows(const std::vector<Pose>& poses, const Eigen::Matrix4d& view_proj, bool moving);
-  bool casts_shadows() const { return style_.ground && style_.shadows && key_light_.z() > 0.05; }
+  bool casts_shadows() const {
+    return style_.ground && style_.shadows && key_light_.dot(bounds_.up) > 0.05;
+  }
 
   ModelSpec spec_;
   SceneStyle style_;
@@ -147,6 +192,15 @@ class SceneRenderer {
   Eigen::Vector3d key_light_, fill_light_;
   double minor_ = 0.1, major_ = 0.5;  // grid spacing (m)
   double axis_length_ = 0;
+  Eigen::Matrix3d to_display_ = Eigen::Matrix3d::Identity();  // WorldToDisplay(up)
+  std::vector<ScenePolyline> polylines_;
+  unsigned overlay_vao_ = 0, overlay_vbo_ = 0, overlay_ibo_ = 0;
+  size_t overlay_vbo_bytes_ = 0, overlay_ibo_bytes_ = 0;
+  Mesh overlay_mesh_;
+  std::vector<FrameItem> overlay_items_;
+  int overlay_translucent_first_ = 0;  // first item of overlay_items_ that is translucent
+  Eigen::Vector3d overlay_min_, overlay_max_;
+  bool overlay_empty_ = true;
 };
 
 }  // namespace lb
