@@ -1,8 +1,9 @@
 #pragma once
 /// Pinhole camera, viewports and the default camera that frames a model.
 ///
-/// Conventions: the world frame is the spec's (right-handed, metres, up is -gravity: SceneUp). Pixel coordinates are x to the right and y down from the top-left corner of the
-/// frame, with pixel (i, j) covering [i, i+1) x [j, j+1), so its centre is (i+0.5, j+0.5).
+/// Conventions: the world frame is the spec's (right-handed, metres; up in the scene is
+/// -gravity, SceneUp). Pixel coordinates are x to the right and y down from the top-left
+/// corner of the frame, with pixel (i, j) covering [i, i+1) x [j, j+1), so its centre is (i+0.5, j+0.5).
 
 #include <Eigen/Core>
 #include <vector>
@@ -46,8 +47,8 @@ struct SceneBounds {
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d min = Eigen::Vector3d::Constant(-0.5);
   Eigen::Vector3d max = Eigen::Vector3d::Constant(0.5);
-  /// m, height along `up`: min(0, lowest visual point along up), or with road visuals the lowest road contact height less
-  /// its slab depth (RoadSlabDepth); the ground plane is drawn here.
+  /// m, height along `up`: min(0, lowest visual point along up), or with road visuals the
+  /// lowest road contact height less its slab depth (RoadSlabDepth); the ground is drawn here.
   double ground_z = 0;
   /// World points the visuals' boxes reach (corners over the sampled configurations): the
   /// default camera fits these, which frames a round workspace tighter than the box does.

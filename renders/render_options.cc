@@ -94,22 +94,25 @@ void PlaneVisual::Validate() const {
   CheckColour(rgba, "rgba");
 }
 
-void WithControllerPlanes(const std::string& controller_type,
-                          const toml::table& controller_params, RenderOptions* options) {
-  if (controller_type != "virtual_wall" || !options->planes.empty()) return;
+RenderOptions WithControllerPlanes(RenderOptions options, const std::string& controller_type,
+                                   const toml::table& controller_params) {
+  if (controller_type != "virtual_wall" || !options.planes.empty()) return options;
   if (const toml::node* position = controller_params.get("position")) {
     const toml::array* arr = position->as_array();
-    if (!arr || arr->size() != 3) return;  // a 1-D or 2-D wall: no plane in space
+    if (!arr || arr->size() != 3) return options;  // a 1-D or 2-D wall: no plane in space
   }
   const std::optional<std::vector<double>> point =
       TomlVector3(controller_params, "point", {0, 0, 0});
   const std::optional<std::vector<double>> normal =
       TomlVector3(controller_params, "normal", {0, 0, 1});
-  if (!point || !normal || std::hypot((*normal)[0], (*normal)[1], (*normal)[2]) < 1e-12) return;
+  if (!point || !normal || std::hypot((*normal)[0], (*normal)[1], (*normal)[2]) < 1e-12) {
+    return options;
+  }
   PlaneVisual plane;
   plane.point = *point;
   plane.normal = *normal;
-  options->planes.push_back(plane);
+  options.planes.push_back(plane);
+  return options;
 }
 
 void RenderOptions::Validate() const {

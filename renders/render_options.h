@@ -127,10 +127,10 @@ struct RenderOptions {
 /// its `position` parameter has three channels (or is absent: the default is three) and
 /// `options->planes` is empty, adds one plane at the controller's `point` (default [0, 0, 0])
 /// with its `normal` (default [0, 0, 1]), size 0 (the scene radius) and the default colour.
-/// `controller_params` is the scenario's [controller.params] table. Anything else: unchanged.
-/// A malformed point or normal (not three finite numbers, zero normal) adds nothing: the
-/// controller's own reader reports it.
-void WithControllerPlanes(const std::string& controller_type,
-                          const toml::table& controller_params, RenderOptions* options);
+/// `controller_params` is the scenario's [controller.params] table. Anything else: `options`
+/// unchanged. A malformed point or normal (not three finite numbers, zero normal) adds
+/// nothing: the controller's own reader reports it.
+RenderOptions WithControllerPlanes(RenderOptions options, const std::string& controller_type,
+                                   const toml::table& controller_params);
 
 }  // namespace lb

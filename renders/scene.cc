@@ -138,8 +138,8 @@ struct SceneRenderer::Programs {
   gl::Program body, ground;
   int b_model, b_view_proj, b_color, b_eye, b_key, b_fill, b_mode, b_fade_on, b_fade_center,
       b_fade, b_background, b_up;
-  int g_view_proj, g_basis, g_z, g_ground, g_minor_color, g_major_color, g_background, g_minor, g_major,
-      g_grid, g_center, g_fade;
+  int g_view_proj, g_basis, g_z, g_ground, g_minor_color, g_major_color, g_background, g_minor,
+      g_major, g_grid, g_center, g_fade;
 };
 
 // The static layer of one viewport size: multisampled (what moving bodies are drawn over),

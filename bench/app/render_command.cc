@@ -66,7 +66,8 @@ RunFolder ReadRunFolder(const std::string& dir, const std::vector<std::string>& 
 /// Writes video.mp4, poster.png and plots/ into the folder.
 RenderResult RenderRunFolder(const RunFolder& f) {
   const Scenario& s = f.scenario;
-  RunRenderer renderer(f.spec, s.render,
+  RunRenderer renderer(f.spec,
+                       WithControllerPlanes(s.render, s.controller.type, s.controller.params),
                        RunInfo{s.name, s.model.type, s.physics.engine, s.duration}, f.dir);
   renderer.SetFrames(ReconstructFrames(f.spec, f.recording, JointChannels(f.spec, f.recording),
                                        s.duration, s.physics.step, s.render.fps, s.render.speed));

@@ -79,7 +79,8 @@ std::unique_ptr<FrameCapture> PrepareCapture(const Scenario& s, const RunSetup& 
   auto capture = std::make_unique<FrameCapture>();
   capture->spec = *spec;
   capture->renderer = std::make_unique<RunRenderer>(
-      *spec, s.render, RunInfo{s.name, s.model.type, engine, s.duration}, run_dir);
+      *spec, WithControllerPlanes(s.render, s.controller.type, s.controller.params),
+      RunInfo{s.name, s.model.type, engine, s.duration}, run_dir);
   capture->renderer->CheckChannels(setup.recorded);
   capture->hook.ticks = FrameTicks(s.duration, s.physics.step, s.render.fps, s.render.speed);
   capture->renderer->Reserve(capture->hook.ticks.size());
@@ -170,7 +171,9 @@ std::optional<RenderResult> RenderParityVideo(const Scenario& s,
         {run->result.engine, &run->capture->renderer->frames(), &run->result.recording});
   }
   if (!first) return std::nullopt;
-  return RenderParity(first->spec, s.render, RunInfo{s.name, s.model.type, "", s.duration}, inputs,
+  return RenderParity(first->spec,
+                      WithControllerPlanes(s.render, s.controller.type, s.controller.params),
+                      RunInfo{s.name, s.model.type, "", s.duration}, inputs,
                       dir + "/parity.mp4", runs.front()->summary.units);
 }
 
