@@ -22,6 +22,7 @@
 #include "renders/render_options.h"
 #include "renders/render_run.h"
 #include "renders/scene.h"
+#include "renders/signal_groups.h"
 #include "tests/renders/render_test_util.h"
 
 namespace lb {
@@ -471,6 +472,37 @@ TEST_CASE("A y-up scene draws its ground and shadows without GL errors",
   const Eigen::Vector3d bg = style.background * 255;
   CHECK(std::abs(bottom[0] - bg.x()) + std::abs(bottom[1] - bg.y()) + std::abs(bottom[2] - bg.z()) >
         3);
+}
+
+}  // namespace
+}  // namespace lb
+
+namespace lb {
+namespace {
+
+TEST_CASE("render.signals shows haptic joint angles and hand or user forces with units",
+          "[renders][signals]") {
+  Recording rec;
+  const std::pair<const char*, const char*> channels[] = {
+      {"y/joint1/angle", "rad"}, {"x/joint1/angle", "rad"}, {"x/joint2/angle", "rad"},
+      {"x/joint3/angle", "rad"}, {"x/hand/force_z", "N"},   {"x/user/force_z", "N"},
+      {"u/joint1/torque", "N*m"}};
+  for (const auto& [name, unit] : channels) rec.channels.push_back(test::Ch(name, unit));
+  rec.columns.assign(rec.channels.size(), std::vector<double>{0.0, 0.1});
+  rec.time = {0, 0.001};
+  const std::vector<SignalGroup> groups = OverlayGroups(
+      rec, {}, {"x/joint1/angle", "y/joint1/angle", "x/joint2/angle", "x/hand/force_z",
+                "x/user/force_z"});
+  REQUIRE(groups.size() == 4);
+  CHECK(groups[0].title == "joint1 angle");
+  CHECK(groups[0].unit == "rad");
+  CHECK(groups[0].traces.size() == 2);  // true and measured
+  CHECK(groups[1].title == "joint2 angle");
+  CHECK(groups[2].title == "hand force_z");
+  CHECK(groups[2].unit == "N");
+  CHECK(groups[2].AxisLabel().find("N") != std::string::npos);
+  CHECK(groups[3].title == "user force_z");
+  CHECK(groups[3].unit == "N");
 }
 
 }  // namespace
