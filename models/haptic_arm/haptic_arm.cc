@@ -446,13 +446,13 @@ ModelSpec BuildHapticArmSpec(const HapticArmModelParams& p) {
 std::vector<ModelMetric> HapticArmUserEnergyMetrics(const HapticArmModelParams& p) {
   std::vector<ModelMetric> out;
   if (p.user != "velocity") return out;
-  // The energy the velocity-source user puts in per whole cycle of its motion. The metric's
-  // `cycle` channel (w/user/displacement) is a field another change adds to ModelMetric; until
-  // then the declaration carries the channel only and the kind is unknown to the report.
+  // The energy the velocity-source user puts in at the tip (the device's port, F . v_tip) per
+  // whole cycle of its motion w/user/displacement (Colgate & Schenkel's passivity measure).
   ModelMetric m;
   m.name = "user.energy_per_cycle";
   m.kind = "energy_per_cycle";
   m.channel = "x/user/power";
+  m.cycle = "w/user/displacement";
   m.unit = "J";
   m.description =
       "energy the user puts in per whole cycle of w/user/displacement, first cycle dropped";

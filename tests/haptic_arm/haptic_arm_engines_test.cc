@@ -1,8 +1,8 @@
 // Bullet and ODE close the parallelogram and follow the closed-form reference on the open-loop
 // scenario (bench/scenarios/haptic_arm_open_loop.toml): first order in h, inside a tube scaled
-// to h, with the closure gap bounded. Run with rotor_inertia = 0: until the engines fold a
-// joint armature exactly they refuse a nonzero one (models/engines.h), and the rotor inertia is
-// the only armature this model has (the published inertias are made rigid without one).
+// to h, with the closure gap bounded. The motors' reflected rotor inertia (armature on joints
+// 1-3) is on: the engines fold it into the base, upper arm and rear crank exactly
+// (models/engines.h), the reference adds it to M.
 
 #include <algorithm>
 #include <catch2/catch.hpp>
@@ -23,7 +23,7 @@ struct Errors {
 Errors MaxError(const std::string& engine, const std::string& h) {
   const Scenario s =
       LoadScenario(std::string(LB_SOURCE_DIR) + "/bench/scenarios/haptic_arm_open_loop.toml",
-                   {"physics.step=" + h, "model.params.rotor_inertia=0.0"});
+                   {"physics.step=" + h});
   const RunResult e = RunScenario(s, engine);
   const RunResult r = RunScenario(s, "reference");
   REQUIRE_FALSE(e.diverged);

@@ -43,15 +43,12 @@ Eigen::MatrixXd TreeMap() {
   return g;
 }
 
-/// The tree mass matrix of the spec (with its armature) by polarisation of KineticEnergy.
+/// The tree mass matrix of the spec (with its armature: KineticEnergy includes 1/2 J v^2) by
+/// polarisation of KineticEnergy.
 Eigen::MatrixXd TreeMass(const ModelSpec& spec, const Eigen::VectorXd& q) {
   const int n = spec.num_joints();
   Eigen::MatrixXd m(n, n);
-  auto t = [&](const Eigen::VectorXd& v) {
-    double armature = 0;
-    for (int i = 0; i < n; ++i) armature += 0.5 * spec.joints[i].armature * v[i] * v[i];
-    return KineticEnergy(spec, q, v) + armature;
-  };
+  auto t = [&](const Eigen::VectorXd& v) { return KineticEnergy(spec, q, v); };
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
       const Eigen::VectorXd ei = Eigen::VectorXd::Unit(n, i), ej = Eigen::VectorXd::Unit(n, j);
@@ -191,8 +188,6 @@ TEST_CASE("haptic_arm: the reference conserves energy with friction and actuator
   Eigen::VectorXd q = InitialPositions(spec), v = InitialRates(spec);
   plant->SetState(q, v);
   auto energy = [&] {
-    double armature = 0;
-    for (int i = 0; i < 5; ++i) armature += 0.5 * spec.joints[i].armature * v[i] * v[i];
     double stops = 0;
     for (int j = 0; j < 3; ++j) {
       const double x = q[j] > p.upper_limits[j]   ? q[j] - p.upper_limits[j]
@@ -200,7 +195,7 @@ TEST_CASE("haptic_arm: the reference conserves energy with friction and actuator
                                                   : 0.0;
       stops += 0.5 * p.stop_stiffness * x * x;
     }
-    return KineticEnergy(spec, q, v) + armature + GravityPotential(spec, q) + stops;
+    return KineticEnergy(spec, q, v) + GravityPotential(spec, q) + stops;  // KE has the armature
   };
   const double e0 = energy(), k0 = energy() - GravityPotential(spec, q);
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(5);
