@@ -8,7 +8,8 @@
 // Default: one closed-loop scenario per multibody model (scara_tdc_step, two_mass_nctf_step,
 // quarter_car_bump_pid: the hydraulic valve-cylinder with its RK4 sub-steps), and the passive
 // quarter car (quarter_car_bump_passive: no actuator, so the difference between the two quarter-car
-// loops is the valve's cost).
+// loops is the valve's cost), and the haptic arm's 1 kHz wall loop (haptic_arm_wall: the closed
+// parallelogram, the hand, encoder kinematics and the virtual wall every millisecond).
 
 #include <fmt/format.h>
 
@@ -98,7 +99,7 @@ int main(int argc, char** argv) {
   }
   if (paths.empty()) {
     for (const char* name : {"scara_tdc_step", "two_mass_nctf_step", "quarter_car_bump_pid",
-                             "quarter_car_bump_passive"}) {
+                             "quarter_car_bump_passive", "haptic_arm_wall"}) {
       paths.push_back(std::string(LB_SOURCE_DIR) + "/bench/scenarios/" + name + ".toml");
     }
   }
