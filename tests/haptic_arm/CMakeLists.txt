@@ -9,3 +9,7 @@ lb_add_test(haptic_arm_dynamics_test
 lb_add_test(haptic_arm_model_test SOURCES haptic_arm_model_test.cc LIBS lb_models)
 # Bullet and ODE against the reference on the open-loop scenario (first order in h).
 lb_add_test(haptic_arm_engines_test SOURCES haptic_arm_engines_test.cc LIBS lb_run)
+# In the loop: the encoder-derived sensors against the closed form at the quantised angles, the
+# current amplifier, the velocity-source user's power and energy per cycle (Colgate & Schenkel),
+# the wall with the hand.
+lb_add_test(haptic_arm_loop_test SOURCES haptic_arm_loop_test.cc LIBS lb_run)
