@@ -215,7 +215,7 @@ WallEnergy RunWallEnergy(double stiffness) {
   return out;
 }
 
-TEST_CASE("haptic_arm: the velocity-source user's power is F . v_tip; the "
+TEST_CASE("haptic_arm: the velocity-source user's power is F . v_tip, the "
           "energy per cycle "
           "changes sign at K = 2 b / T",
           "[haptic_arm][loop]") {
