@@ -90,6 +90,25 @@ toml::table ExpandParams(const toml::table* params, const std::string& path,
   return TomlWriter::ToTable(p);
 }
 
+/// Expand helper of a model with parameter sets: reads `parameter_set` first (`sets[0]` if not
+/// given; one of `sets`), starts from `from_set(set)`, then reads every key given strictly, so a
+/// key beside the set overrides the set's value.
+template <class P>
+toml::table ExpandParamsFromSet(const toml::table* params, const std::string& path,
+                                const std::string& file, const std::vector<std::string>& sets,
+                                P (*from_set)(const std::string&)) {
+  toml::table empty;
+  const toml::table& table = params ? *params : empty;
+  std::string set = sets.front();
+  {
+    TomlReader reader(&table, path, file, table.source());
+    reader.VisitEnum("parameter_set", &set, sets, "parameter set");
+  }
+  P p = from_set(set);
+  TomlReader::ReadStruct(table, path, file, &p);
+  return TomlWriter::ToTable(p);
+}
+
 /// Reads an expanded table back into P.
 template <class P>
 P ParamsFromTable(const toml::table& params) {

@@ -23,7 +23,8 @@ struct ModelMetric {
   /// mean_abs_product  time mean of |x * x2| * scale (x2 = `channel2`), e.g. a power
   /// energy_per_cycle  integral of x (times x2 = `channel2` if given) * scale over each whole
   ///             cycle of the `cycle` channel (cycles delimited by its upward crossings of
-  ///             `offset`, instants by linear interpolation), the first whole cycle dropped,
+  ///             `offset`, instants by linear interpolation; a record starting on `offset` and rising
+  ///             starts a cycle at t[0]), the first whole cycle dropped,
   ///             the mean over the rest (e.g. J per cycle of a power); undefined with fewer
   ///             than two whole cycles
   std::string kind;

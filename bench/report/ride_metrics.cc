@@ -125,6 +125,8 @@ double EnergyPerCycle(std::span<const double> t, std::span<const double> x,
   for (size_t k = 1; k < n; ++k) q[k] = q[k - 1] + 0.5 * (t[k] - t[k - 1]) * (p[k - 1] + p[k]);
   // The integral from t[0] to each upward crossing of the level, located on its step.
   std::vector<double> at_crossing;
+  // A record that starts on the level and rises (a sine from t = 0) starts a cycle there.
+  if (n >= 2 && c[0] == level && c[1] > level) at_crossing.push_back(0.0);
   for (size_t k = 0; k + 1 < n; ++k) {
     if (c[k] < level && c[k + 1] >= level) {
       const double f = (level - c[k]) / (c[k + 1] - c[k]);

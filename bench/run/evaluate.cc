@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "bench/core/version.h"
@@ -48,8 +49,10 @@ class MetricMap {
   std::string prefix_, unit_;
 };
 
+/// `prefix`: "<element>." names the metrics, or "<element>_<quantity>." when several tracked
+/// references share the element (r/tip/x, r/tip/y, r/tip/z: tip_x.overshoot, ...).
 void TrackingMetrics(const Scenario& s, const Recording& rec, const TrackingSpec& spec,
-                     Summary* out) {
+                     const std::string& prefix, Summary* out) {
   const int ri = rec.Find(spec.reference);
   const ChannelName parts = SplitChannelName(spec.reference);
   std::string output = spec.output;
@@ -59,7 +62,7 @@ void TrackingMetrics(const Scenario& s, const Recording& rec, const TrackingSpec
   }
   const int yi = rec.Find(output);
   if (ri < 0 || yi < 0 || rec.rows() < 2) return;
-  const std::string e = parts.element + ".";
+  const std::string& e = prefix;
   MetricMap m(out, e, rec.channels[yi].unit);
   const auto t = std::span<const double>(rec.time);
   std::vector<double> err(rec.rows());
@@ -211,7 +214,15 @@ Summary Evaluate(const Scenario& s, const RunResult& run) {
   if (tracking.empty()) {
     for (const auto& [name, spec] : s.references) tracking.push_back({name, "", 0});
   }
-  for (const TrackingSpec& t : tracking) TrackingMetrics(s, finite, t, &sum);
+  std::map<std::string, int> per_element;
+  for (const TrackingSpec& t : tracking) ++per_element[SplitChannelName(t.reference).element];
+  for (const TrackingSpec& t : tracking) {
+    const ChannelName parts = SplitChannelName(t.reference);
+    const std::string prefix = per_element[parts.element] > 1
+                                   ? parts.element + "_" + parts.quantity + "."
+                                   : parts.element + ".";
+    TrackingMetrics(s, finite, t, prefix, &sum);
+  }
   for (const Channel& c : rec.channels) {
     if (SplitChannelName(c.name).role == "u") CommandMetrics(finite, c, &sum);
   }

@@ -465,16 +465,7 @@ namespace {
 /// Reads parameter_set first, starts from that set, then reads every key given (strictly).
 toml::table ExpandHapticArm(const toml::table* params, const std::string& path,
                             const std::string& file) {
-  toml::table empty;
-  const toml::table& table = params ? *params : empty;
-  std::string set = "cavusoglu_1_5";
-  {
-    TomlReader reader(&table, path, file, table.source());
-    reader.VisitEnum("parameter_set", &set, HapticArmParameterSets(), "parameter set");
-  }
-  HapticArmModelParams p = HapticArmParameterSet(set);
-  TomlReader::ReadStruct(table, path, file, &p);
-  return TomlWriter::ToTable(p);
+  return ExpandParamsFromSet<HapticArmModelParams>(params, path, file, HapticArmParameterSets(), HapticArmParameterSet);
 }
 
 }  // namespace

@@ -376,17 +376,8 @@ std::vector<ModelMetric> QuarterCarMetrics(const QuarterCarParams& p) {
 
 /// Reads parameter_set first, starts from that set, then reads every key given (strictly).
 toml::table ExpandQuarterCar(const toml::table* params, const std::string& path,
-                             const std::string& file) {
-  toml::table empty;
-  const toml::table& table = params ? *params : empty;
-  std::string set = "chapter";
-  {
-    TomlReader reader(&table, path, file, table.source());
-    reader.VisitEnum("parameter_set", &set, QuarterCarParameterSets(), "parameter set");
-  }
-  QuarterCarParams p = QuarterCarParameterSet(set);
-  TomlReader::ReadStruct(table, path, file, &p);
-  return TomlWriter::ToTable(p);
+                            const std::string& file) {
+  return ExpandParamsFromSet<QuarterCarParams>(params, path, file, QuarterCarParameterSets(), QuarterCarParameterSet);
 }
 
 }  // namespace

@@ -225,7 +225,12 @@ TEST_CASE("haptic_arm: the velocity-source user's power is F . v_tip, the "
       p.joint_damping / (p.l2 * p.l2); // N*s/m along z at theta = 0
   const double period = s.controller.period;
   const double bound = 2 * b / period;
-  const double v = 0.05, f = 2.0; // m/s, Hz of the user's motion
+  const double v = 0.05, f = 10.0; // m/s, Hz of the user's motion (the scenario's)
+  // The sampled gravity compensation N3(theta_k) is one more sampled spring along z:
+  // K_g = |dN3/dtheta3| / l2^2 at theta = 0, N3 = 1/2 g (l2 m_a + 2 l3 m_c - 2 l6 m_df) sin th3.
+  const double k_gravity =
+      0.5 * p.gravity * std::abs(p.l2 * p.m_a + 2 * p.l3 * p.m_c - 2 * p.l6 * p.m_df) /
+      (p.l2 * p.l2);
   INFO("b = " << b << " N*s/m, bound 2 b / T = " << bound << " N/m");
   REQUIRE(bound == Approx(34.6).margin(0.1));
 
@@ -246,7 +251,7 @@ TEST_CASE("haptic_arm: the velocity-source user's power is F . v_tip, the "
     int checked = 0;
     double worst = 0;
     for (size_t k = rec.rows() / 4; k + 1 < rec.rows() && checked < 20;
-         k += 997) {
+         k += 397) {
       if (std::abs(power[k]) < 0.3 * peak)
         continue;
       double dot = 0;
@@ -266,16 +271,17 @@ TEST_CASE("haptic_arm: the velocity-source user's power is F . v_tip, the "
   }
   const WallEnergy stiff = RunWallEnergy(50);
   const WallEnergy free = RunWallEnergy(0);
-  const double viscous = b * v * v / (2 * f);
+  const double viscous = (b - k_gravity * period / 2) * v * v / (2 * f);
   INFO("energy per cycle: K = 0: "
-       << free.energy_per_cycle << " J (b V^2 / (2 f) = " << viscous
+       << free.energy_per_cycle << " J ((b - K_g T / 2) V^2 / (2 f) = " << viscous
        << " J), K = 20: " << soft.energy_per_cycle
        << " J, K = 50: " << stiff.energy_per_cycle << " J");
   CHECK(soft.energy_per_cycle >
         0); // below the bound: the user puts energy in (passive)
   CHECK(stiff.energy_per_cycle <
         0); // above it: the wall gives energy out (active)
-  CHECK(std::abs(free.energy_per_cycle - viscous) < 0.15 * viscous);
+  // Measured 1.94e-6 J against 2.00e-6 J: the engine's first-order step and the grip.
+  CHECK(std::abs(free.energy_per_cycle - viscous) < 0.06 * viscous);
   // The ordering (b - K T / 2) * integral of v^2: the energy falls with K.
   CHECK(free.energy_per_cycle > soft.energy_per_cycle);
 }

@@ -227,7 +227,7 @@ TEST_CASE("haptic_arm: apparent tip mass at theta = 0 without rotor inertia", "[
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(lambda);
   const Eigen::Vector3d grams = 1e3 * eig.eigenvalues();
   INFO("apparent tip mass eigenvalues " << grams.transpose() << " g");
-  // The note's 32, 53, 77 g (to the gram).
+  // Cavusoglu et al. (2002): 32, 53, 77 g (to the gram).
   CHECK(grams[0] == Approx(32).margin(1));
   CHECK(grams[1] == Approx(53).margin(1));
   CHECK(grams[2] == Approx(77).margin(1));
