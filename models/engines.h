@@ -33,6 +33,9 @@ struct EngineEntry {
   /// ArmatureFoldedSpec (it still refuses an armature that cannot be folded exactly); an engine
   /// that does not refuses a spec with a nonzero armature.
   bool joint_armature = false;
+  /// True if it closes kinematic loops (ClosureSpec: point and hinge closures); an engine that
+  /// does not refuses a spec with closures, naming them, rather than open the loop silently.
+  bool loop_closures = false;
   /// Builds the engine's plant from a spec (the spec's closures included). Throws ConfigError
   /// for anything the engine cannot represent, naming it and the alternative.
   std::function<std::unique_ptr<Plant>(const ModelSpec& spec, const EngineOptions& options,
@@ -119,6 +122,10 @@ inline ModelSpec ArmatureFoldedSpec(const ModelSpec& spec, std::string_view engi
 std::vector<EngineEntry> EngineRegistry();
 /// The engine called `name`; throws ConfigError listing the engines that exist.
 EngineEntry FindEngine(const std::string& name);
+
+/// Throws ConfigError if `spec` uses what `engine` does not model (a loop closure, an armature
+/// without the fold), naming the element, the engine and the engines or realisation that do.
+void RequireEngineFeatures(const EngineEntry& engine, const ModelSpec& spec);
 
 /// The plant of `spec` on `engine` with the physics step h (s). Throws ConfigError: an unknown
 /// engine (the table's names listed), a feature the engine does not model (naming the joint,

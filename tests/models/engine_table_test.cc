@@ -57,6 +57,24 @@ TEST_CASE("engine table: a joint armature the engine cannot fold exactly is refu
   CHECK_NOTHROW(MakeModel(scara, params, b));
 }
 
+TEST_CASE("engine table: an engine that cannot close a loop refuses a closed chain, naming it",
+          "[engines][registry]") {
+  const ModelEntry arm = FindModel("haptic_arm");
+  const ModelSpec spec = *ModelSpecOf(arm, arm.expand(nullptr, "model.params", "test"));
+  REQUIRE(spec.closures.size() == 1);
+  for (const EngineEntry& e : EngineRegistry()) {
+    INFO(e.name);
+    CHECK(e.loop_closures);
+    CHECK_NOTHROW(RequireEngineFeatures(e, spec));
+    EngineEntry open = e;  // the same engine without loop closures
+    open.loop_closures = false;
+    CHECK_THROWS_WITH(RequireEngineFeatures(open, spec),
+                      Catch::Contains("'parallelogram'") && Catch::Contains(e.name) &&
+                          Catch::Contains("physics.engine") && Catch::Contains("reference"));
+    CHECK_NOTHROW(RequireEngineFeatures(open, testing::SliderArm()));  // a tree is fine
+  }
+}
+
 TEST_CASE("registry: every multibody model runs on every engine and its reference; lti on its "
           "reference only",
           "[registry]") {
