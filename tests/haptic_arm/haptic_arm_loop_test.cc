@@ -320,5 +320,53 @@ TEST_CASE("haptic_arm: the hand pushes the tip into the wall until K p "
   CHECK(hi - lo < 0.01 * penetration);
 }
 
-} // namespace
-} // namespace lb
+/// Worst and final |r - x| (rad) of joint j in a run of the quintic PD scenario.
+struct Tracking {
+  double worst = 0, final = 0;
+};
+Tracking JointTracking(const RunResult& run, int j) {
+  const auto r = Column(run.recording, fmt::format("r/joint{}/angle", j));
+  const auto x = Column(run.recording, fmt::format("x/joint{}/angle", j));
+  Tracking out;
+  for (size_t k = 0; k < r.size(); ++k) out.worst = std::max(out.worst, std::abs(r[k] - x[k]));
+  out.final = std::abs(r.back() - x.back());
+  return out;
+}
+
+TEST_CASE("haptic_arm: the chapter's joint PD tracks the quintic; gravity compensation removes "
+          "the gravity sag, the Coulomb dead band remains",
+          "[haptic_arm][loop]") {
+  const Scenario s = LoadScenario(ScenarioPath("haptic_arm_quintic_pd.toml"));
+  const HapticArmModelParams p = HapticArmParamsFromTable(s.model.params);
+  const RunResult with = RunScenario(s, "bullet");
+  REQUIRE_FALSE(with.diverged);
+  const Scenario no_ff = LoadScenario(ScenarioPath("haptic_arm_quintic_pd.toml"),
+                                      {"controller.params.feedforward=[\"\", \"\", \"\"]"});
+  const RunResult without = RunScenario(no_ff, "bullet");
+  REQUIRE_FALSE(without.diverged);
+  const double kp = 0.9;  // N*m/rad, the chapter's Table 9
+  // The Karnopp stiction holds a joint while |k_P e| <= F_c: the dead band F_c / k_P, plus one
+  // encoder count.
+  for (int j = 1; j <= 3; ++j) {
+    const Tracking a = JointTracking(with, j), b = JointTracking(without, j);
+    const double count = 2 * std::numbers::pi / (4096 * p.gear[j - 1]);
+    INFO("joint" << j << ": worst " << a.worst << " rad, final " << a.final
+                 << " rad with gravity compensation; final " << b.final << " rad without");
+    CHECK(a.worst < 0.03);  // a 0.4 rad move in 1 s (measured 0.024, 0.018, 0.013)
+    CHECK(a.final <= p.joint_coulomb / kp + count);
+  }
+  // Without compensation the over-balanced forearm sags by about |N3| / k_P at theta3 = 0.25:
+  // 0.018 rad more than the dead band allows.
+  const double sag = 0.5 * p.gravity *
+                     std::abs(p.l2 * p.m_a + 2 * p.l3 * p.m_c - 2 * p.l6 * p.m_df) *
+                     std::sin(0.25) / kp;
+  // The gravity torque -N3 > 0 pushes theta3 beyond the reference: the PD holds it there, past
+  // the target by at least the sag less the dead band (0.020 - 0.011 rad).
+  const auto r3 = Column(without.recording, "r/joint3/angle");
+  const auto x3 = Column(without.recording, "x/joint3/angle");
+  INFO("joint3 without compensation: r - x = " << r3.back() - x3.back() << " rad, sag " << sag);
+  CHECK(r3.back() - x3.back() < -(sag - p.joint_coulomb / kp));
+}
+
+}  // namespace
+}  // namespace lb
