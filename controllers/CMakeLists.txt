@@ -3,6 +3,6 @@ add_library(lb_controllers STATIC registry.cc loops.cc output_limits.cc incremen
                                   pid_velocity/pid_velocity.cc tdc/tdc.cc open_loop/open_loop.cc
                                   nctf/nctf.cc relay/relay.cc
                                   skyhook/skyhook.cc task_pd/task_pd.cc
-                                  virtual_wall/virtual_wall.cc)
+                                  virtual_wall/virtual_wall.cc mrpid/mrpid.cc)
 target_include_directories(lb_controllers PUBLIC ${LB_ROOT})
 target_link_libraries(lb_controllers PUBLIC lb_core)

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "bench/core/error.h"
+#include "controllers/mrpid/mrpid.h"
 #include "controllers/nctf/nctf.h"
 #include "controllers/open_loop/open_loop.h"
 #include "controllers/pid/pid.h"
@@ -27,6 +28,10 @@ std::vector<ControllerEntry> ControllerRegistry() {
           "tdc", "decentralized discrete time-delay control (I-PD), Lee (2008) eqs. (7), (19)"),
       MakeControllerEntry<Nctf, NctfParams>(
           "nctf", "decentralized NCTF + notch (Yakub et al. 2012)"),
+      MakeControllerEntry<Mrpid, MrpidParams>(
+          "mrpid",
+          "decentralized multiresolution PID: a trous Daubechies bands of the error, u = sum "
+          "K_b e_b (Cruz Tolentino et al. 2012)"),
       MakeControllerEntry<OpenLoop, OpenLoopParams>(
           "open_loop", "commands copied from the references: u/E/Q = scale r/E/Q + offset"),
       MakeControllerEntry<Relay, RelayParams>(
