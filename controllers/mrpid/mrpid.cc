@@ -51,8 +51,8 @@ void MrpidParams::Validate() const {
 
 std::vector<double> Mrpid::DaubechiesLowPass(int order) {
   // Scaling filters of Daubechies, "Ten lectures on wavelets" (SIAM, 1992),
-  // Table 6.1, to double precision; the unit test checks them against GSL's
-  // gsl_wavelet_daubechies.
+  // ch. 6, to double precision; the unit test checks them against GSL's
+  // gsl_wavelet_daubechies (and gsl_wavelet_haar for db1).
   switch (order) {
   case 1:
     return {0.70710678118654752, 0.70710678118654752};
