@@ -147,34 +147,9 @@ std::string RunOneMetrics(const Study& study, const std::string& dir, StudyRun* 
   sum.run = &job->result;
   WriteRunFolder(s, sum, dir + "/" + job->folder);
   job->units = sum.units;
-  for (const auto& [key, value] : sum.metrics) job->summary_keys.push_back(key);
-  std::string line;
-  for (const std::string& m : study.metrics) {
-    const auto it = sum.metrics.find(m);
-    if (it == sum.metrics.end()) {
-      job->missing.push_back(m);
-      job->metric_values.push_back(std::numeric_limits<double>::quiet_NaN());
-      job->metric_units.push_back("");
-      continue;
-    }
-    const auto u = sum.metric_units.find(m);
-    job->metric_values.push_back(it->second);
-    job->metric_units.push_back(u == sum.metric_units.end() ? std::string() : u->second);
-    if (job->metric_values.size() <= 3) {
-      line += fmt::format("{}{} {:.4g} {}", line.empty() ? "" : ", ", m, it->second,
-                          job->metric_units.back());
-    }
-  }
+  std::string line = ReadStudyMetrics(study, sum, job->result, 3, job);
   job->metrics.status = job->result.diverged ? "diverged" : "ok";
   job->metrics.classification = job->metrics.status;
-  if (!job->missing.empty()) {
-    line += fmt::format("{}not in summary.json: {}", line.empty() ? "" : "; ",
-                        fmt::join(job->missing, ", "));
-  }
-  if (job->result.diverged) {
-    line = fmt::format("diverged at {:g} s on {}; {}", job->result.diverged_at,
-                       job->result.diverged_channel, line);
-  }
   return line;
 }
 

@@ -271,6 +271,19 @@ std::vector<std::string> RenderStudyVideos(const Study& study,
   return errors;
 }
 
+ordered_json StudyMetricListJson(const Study& study, const std::vector<std::string>& units) {
+  ordered_json metrics = ordered_json::array();
+  for (size_t i = 0; i < study.metrics.size(); ++i) {
+    const std::string given = study.MetricUnitGiven(i);
+    metrics.push_back({{"name", study.metrics[i]},
+                       {"label", study.MetricLabel(i)},
+                       {"unit", units[i]},
+                       {"display_scale", study.MetricScale(i)},
+                       {"display_unit", given.empty() ? units[i] : given}});
+  }
+  return metrics;
+}
+
 ordered_json StudyMetricsJson(const Study& study, const StudyOptions& opt,
                               const StudyResult& out, const std::vector<StudyRun>& runs,
                               const std::vector<std::vector<int>>& job_of,
@@ -286,24 +299,9 @@ ordered_json StudyMetricsJson(const Study& study, const StudyOptions& opt,
   j["scenario"] = NominalScenario(study);
   j["overrides"] = opt.overrides;
   j["baseline"] = study.baseline;
-  ordered_json metrics = ordered_json::array();
-  for (size_t i = 0; i < study.metrics.size(); ++i) {
-    std::string unit;
-    for (const StudyRun& r : runs) {
-      if (i < r.metric_units.size() && !r.metric_units[i].empty()) {
-        unit = r.metric_units[i];
-        break;
-      }
-    }
-    metrics.push_back({{"name", study.metrics[i]},
-                       {"label", study.MetricLabel(i)},
-                       {"unit", unit},
-                       {"display_scale", study.MetricScale(i)},
-                       {"display_unit", study.MetricUnitGiven(i).empty()
-                                            ? unit
-                                            : study.MetricUnitGiven(i)}});
-  }
-  j["metrics"] = std::move(metrics);
+  std::vector<std::string> units;
+  for (size_t i = 0; i < study.metrics.size(); ++i) units.push_back(FirstMetricUnit(runs, i));
+  j["metrics"] = StudyMetricListJson(study, units);
   j["plot_channels"] = study.plot_channels;
   j["axes"] = AxesJson(study);
   j["cases"] = CasesJson(study);

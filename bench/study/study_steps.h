@@ -4,11 +4,16 @@
 /// table (study_tuning.cc), table.md and table.csv (study_table.cc), plots and study.json
 /// (study_report.cc).
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <functional>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "bench/run/evaluate.h"
 #include "bench/run/runner.h"
 #include "bench/scenario/scenario.h"
 #include "bench/study/study.h"
@@ -126,6 +131,56 @@ std::vector<std::string> RenderStudyVideos(const Study& study,
                                            const std::vector<std::vector<int>>& job_of,
                                            const std::string& dir,
                                            const std::function<void(const std::string&)>& say);
+/// Reads the study's metrics from a run's summary into `job` (a StudyRun or a SweepRun):
+/// summary_keys, and per study metric its value and unit (NaN and "" where summary.json lacks
+/// it, the name then in `missing`). Returns the run's progress line: the first `shown` metrics
+/// with their units, the missing ones, and where the run diverged.
+template <class Run>
+std::string ReadStudyMetrics(const Study& study, const Summary& sum, const RunResult& result,
+                             size_t shown, Run* job) {
+  for (const auto& [key, value] : sum.metrics) job->summary_keys.push_back(key);
+  std::string line;
+  for (const std::string& m : study.metrics) {
+    const auto it = sum.metrics.find(m);
+    if (it == sum.metrics.end()) {
+      job->missing.push_back(m);
+      job->metric_values.push_back(std::numeric_limits<double>::quiet_NaN());
+      job->metric_units.push_back("");
+      continue;
+    }
+    const auto u = sum.metric_units.find(m);
+    job->metric_values.push_back(it->second);
+    job->metric_units.push_back(u == sum.metric_units.end() ? std::string() : u->second);
+    if (job->metric_values.size() <= shown) {
+      line += fmt::format("{}{} {:.4g} {}", line.empty() ? "" : ", ", m, it->second,
+                          job->metric_units.back());
+    }
+  }
+  if (!job->missing.empty()) {
+    line += fmt::format("{}not in summary.json: {}", line.empty() ? "" : "; ",
+                        fmt::join(job->missing, ", "));
+  }
+  if (result.diverged) {
+    line = fmt::format("diverged at {:g} s on {}; {}", result.diverged_at,
+                       result.diverged_channel, line);
+  }
+  return line;
+}
+
+/// The first unit summary.json gave study metric i in `runs` ("" if none did).
+template <class Run>
+std::string FirstMetricUnit(const std::vector<Run>& runs, size_t i) {
+  for (const Run& r : runs) {
+    if (i < r.metric_units.size() && !r.metric_units[i].empty()) return r.metric_units[i];
+  }
+  return "";
+}
+
+/// study.json's "metrics" of the metrics and sweep layouts: per study metric its name, label,
+/// summary.json unit (`units[i]`), display scale and display unit (given, else that unit).
+nlohmann::ordered_json StudyMetricListJson(const Study& study,
+                                           const std::vector<std::string>& units);
+
 /// metrics layout: study.json.
 nlohmann::ordered_json StudyMetricsJson(const Study& study, const StudyOptions& options,
                                         const StudyResult& result,

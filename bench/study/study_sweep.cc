@@ -83,31 +83,7 @@ std::string RunOneSweep(const Study& study, const std::string& dir, SweepRun* jo
   job->diverged = result.diverged;
   job->diverged_at = result.diverged_at;
   job->diverged_channel = result.diverged_channel;
-  for (const auto& [key, value] : sum.metrics) job->summary_keys.push_back(key);
-  std::string line;
-  for (const std::string& m : study.metrics) {
-    const auto it = sum.metrics.find(m);
-    if (it == sum.metrics.end()) {
-      job->missing.push_back(m);
-      job->metric_values.push_back(kNaN);
-      job->metric_units.push_back("");
-      continue;
-    }
-    const auto u = sum.metric_units.find(m);
-    job->metric_values.push_back(it->second);
-    job->metric_units.push_back(u == sum.metric_units.end() ? std::string() : u->second);
-    line += fmt::format("{}{} {:.4g} {}", line.empty() ? "" : ", ", m, it->second,
-                        job->metric_units.back());
-  }
-  if (!job->missing.empty()) {
-    line += fmt::format("{}not in summary.json: {}", line.empty() ? "" : "; ",
-                        fmt::join(job->missing, ", "));
-  }
-  if (result.diverged) {
-    line = fmt::format("diverged at {:g} s on {}; {}", result.diverged_at, result.diverged_channel,
-                       line);
-  }
-  return line;
+  return ReadStudyMetrics(study, sum, result, study.metrics.size(), job);
 }
 
 /// The plot of metric `i`: one line with markers per case, the reference lines dashed
@@ -194,22 +170,9 @@ ordered_json SweepJson(const Study& study, const StudyOptions& opt, const StudyR
                 {"unit", study.sweep.unit},
                 {"log_x", study.sweep.log_x},
                 {"values", study.sweep.values}};
-  ordered_json metrics = ordered_json::array();
-  for (size_t i = 0; i < study.metrics.size(); ++i) {
-    std::string unit;
-    for (const SweepRun& r : runs) {
-      if (i < r.metric_units.size() && !r.metric_units[i].empty()) {
-        unit = r.metric_units[i];
-        break;
-      }
-    }
-    metrics.push_back({{"name", study.metrics[i]},
-                       {"label", study.MetricLabel(i)},
-                       {"unit", unit},
-                       {"display_scale", study.MetricScale(i)},
-                       {"display_unit", SweepDisplayUnit(study, i, out.rows)}});
-  }
-  j["metrics"] = std::move(metrics);
+  std::vector<std::string> units;
+  for (size_t i = 0; i < study.metrics.size(); ++i) units.push_back(FirstMetricUnit(runs, i));
+  j["metrics"] = StudyMetricListJson(study, units);
   ordered_json cases = ordered_json::array();
   for (const StudySweepCase& c : study.sweep_cases) {
     cases.push_back({{"label", c.label},
