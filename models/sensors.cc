@@ -268,6 +268,7 @@ void Sensors::PrepareEncoderKinematics(const Eigen::VectorXd& q, bool at_encoder
   // The Jacobian and the gravity torques use S at the configuration they are read at.
   if (!dependent_.empty()) ClosureSensitivity(q_encoder_);
   ForwardKinematicsInto(spec_, q_encoder_, &encoder_poses_);
+  point_jacobian_body_ = -1;  // the poses changed
   if (needs_gravity_) GravityGradientInto(spec_, encoder_poses_, gravity_gradient_);
 }
 
@@ -277,7 +278,11 @@ double Sensors::ReadEncoderKinematics(const EncoderKinematicsSpec& e) const {
       return e.axis.dot(encoder_poses_[e.body].Apply(e.point));
     case EncoderKinematicsQuantity::kPointJacobian: {
       // The closed chain's column: J_ind + J_dep S.
-      PointJacobianInto(spec_, encoder_poses_, e.body, e.point, point_jacobian_);
+      if (e.body != point_jacobian_body_ || e.point != point_jacobian_point_) {
+        PointJacobianInto(spec_, encoder_poses_, e.body, e.point, point_jacobian_);
+        point_jacobian_body_ = e.body;
+        point_jacobian_point_ = e.point;
+      }
       const Eigen::Index column = independent_index_[e.joint];
       Eigen::Vector3d jac = point_jacobian_.col(e.joint);
       for (size_t k = 0; k < dependent_.size(); ++k) {

@@ -132,6 +132,10 @@ class Sensors {
   mutable Eigen::VectorXd q_encoder_, gravity_gradient_;
   mutable Eigen::MatrixXd closure_jacobian_, closure_dependent_, closure_independent_;
   mutable Eigen::MatrixXd normal_, sensitivity_, point_jacobian_;
+  // The body and point point_jacobian_ holds at the prepared configuration (body -1: none), so
+  // the nine Jacobian readings of one tip compute it once per Measure or Truth.
+  mutable int point_jacobian_body_ = -1;
+  mutable Eigen::Vector3d point_jacobian_point_ = Eigen::Vector3d::Zero();
   mutable Eigen::LDLT<Eigen::MatrixXd> normal_ldlt_;
   mutable std::vector<Pose> encoder_poses_;
 };
