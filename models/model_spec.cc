@@ -437,10 +437,13 @@ void ModelSpec::Validate() const {
                                 joints[j->joint].type == JointType::kRevolute ? "revolute"
                                                                              : "prismatic",
                                 joints[j->joint].name));
-      if (j->counts < 0 || !(j->gear > 0) || !(j->noise_std >= 0)) {
+      if (j->counts < 0 || !(j->gear > 0) || !(j->noise_std >= 0) ||
+          !std::isfinite(j->noise_std) || !(j->noise_bound >= 0) ||
+          !std::isfinite(j->noise_bound)) {
         throw ConfigError(fmt::format(
-            "model '{}': sensor {}: needs counts >= 0, gear > 0 and noise_std >= 0", name,
-            j->channel));
+            "model '{}': sensor {}: needs counts >= 0, gear > 0, and noise_std and noise_bound "
+            "finite and >= 0",
+            name, j->channel));
       }
     } else if (const auto* pv = std::get_if<PointVelocitySpec>(&sensor)) {
       check_point_sensor(pv->channel, pv->truth, "velocity", pv->body, pv->axis, pv->noise_std,

@@ -342,15 +342,17 @@ const char* SensorUnit(JointType type, SensorQuantity quantity);
 /// A joint sensor. An encoder with `counts` on the sensor side of a gear `gear` quantises the
 /// position to whole counts (floor): resolution 2*pi/(counts*gear) rad on a revolute joint
 /// (counts per revolution), 1/(counts*gear) m on a prismatic one (counts per metre). Gaussian
-/// noise of `noise_std` (channel unit) from a stream seeded by the scenario seed and the
-/// channel name.
+/// noise of `noise_std` plus uniform noise on +-`noise_bound` (channel unit; NoiseSample of
+/// bench/core/rng.h) from a stream seeded by the scenario seed and the channel name; an encoder
+/// quantises the noisy position.
 struct JointSensorSpec {
   std::string channel;          ///< y/<element>/<quantity>, e.g. "y/joint1/angle".
   int joint = 0;
   SensorQuantity quantity = SensorQuantity::kPosition;
   int counts = 0;               ///< Per revolution (revolute) or per metre (prismatic); 0 = exact.
   double gear = 1;              ///< Sensor turns per joint turn (a motor-side encoder: the gear).
-  double noise_std = 0;         ///< In the channel unit.
+  double noise_std = 0;         ///< In the channel unit: std of Gaussian white noise.
+  double noise_bound = 0;       ///< In the channel unit: half-width of uniform white noise.
 };
 
 /// An accelerometer: the world-frame acceleration of a body point along a fixed world axis

@@ -99,6 +99,7 @@ Sensors::Sensors(const ModelSpec& spec, double h, uint64_t seed)
       r.quantity = j->quantity;
       r.resolution = EncoderResolution(type, j->counts, j->gear);
       r.noise_std = j->noise_std;
+      r.noise_bound = j->noise_bound;
       needs_acceleration_ |= j->quantity == SensorQuantity::kAcceleration;
       c = {j->channel, SensorUnit(type, j->quantity), -kInf, kInf, Describe(spec, *j)};
     } else if (const auto* a = std::get_if<AccelerometerSpec>(&sensor)) {
@@ -372,7 +373,7 @@ void Sensors::Measure(const SensorInput& in, Eigen::Ref<Eigen::VectorXd> y) {
     } else {
       value = (*in.qdd)[r.joint];
     }
-    if (r.noise_std > 0) value += r.noise_std * noise_[s].Normal();
+    value += NoiseSample(noise_[s], r.noise_std, r.noise_bound);
     // An encoder reports whole counts of the (noisy) position.
     if (joint_sensor && r.quantity == SensorQuantity::kPosition) {
       value = Quantise(value, r.resolution);

@@ -103,6 +103,7 @@ class Sensors {
     SensorQuantity quantity = SensorQuantity::kPosition;
     double resolution = 0;  // rad or m per count; 0 = exact
     double noise_std = 0;
+    double noise_bound = 0;  // uniform noise half-width (joint sensors)
   };
   ModelSpec spec_;  // bodies and joints (accelerometer kinematics)
   double h_;

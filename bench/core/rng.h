@@ -57,4 +57,15 @@ class NoiseStream {
   bool has_spare_ = false;
 };
 
+/// One sample of white measurement noise: `std` times a standard normal variate plus `bound`
+/// times a variate uniform on [-1, 1) (so uniform noise on +-bound has the standard deviation
+/// bound/sqrt(3)). A term whose coefficient is zero draws nothing from the stream, so a source
+/// with only Gaussian noise draws exactly what it drew before the uniform option existed.
+inline double NoiseSample(NoiseStream& stream, double std, double bound) {
+  double value = 0;
+  if (std > 0) value += std * stream.Normal();
+  if (bound > 0) value += bound * (2.0 * stream.Uniform() - 1.0);
+  return value;
+}
+
 }  // namespace lb

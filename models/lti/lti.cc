@@ -99,9 +99,13 @@ void LtiParams::Validate() const {
   CheckFinite("gain", gain);
   CheckFinite("delay", delay);
   CheckFinite("noise_std", noise_std);
+  CheckFinite("noise_bound", noise_bound);
   CheckFinite("initial_output", initial_output);
   if (delay < 0) throw ConfigError(fmt::format("delay = {:g} s must be >= 0", delay));
   if (noise_std < 0) throw ConfigError(fmt::format("noise_std = {:g} must be >= 0", noise_std));
+  if (noise_bound < 0) {
+    throw ConfigError(fmt::format("noise_bound = {:g} must be >= 0", noise_bound));
+  }
   if (gain == 0) {
     throw ConfigError("gain = 0 makes G(s) identically zero; a plant needs a nonzero gain");
   }
@@ -296,7 +300,7 @@ LtiModel::LtiModel(const LtiParams& params, double h, uint64_t seed)
                      "disturbance added to the plant output"});
   measurements_.Add({"y/plant/output", "-", -std::numeric_limits<double>::infinity(),
                      std::numeric_limits<double>::infinity(),
-                     "measured plant output (true output + white noise of noise_std)"});
+                     "measured plant output (true output + white noise of noise_std and noise_bound)"});
   truth_.Add({"x/plant/output", "-", -std::numeric_limits<double>::infinity(),
               std::numeric_limits<double>::infinity(), "true plant output, noise-free"});
   for (int i = 0; i < n; ++i) {
@@ -356,7 +360,7 @@ double LtiModel::Output() const {
 
 void LtiModel::Measure(Eigen::Ref<Eigen::VectorXd> y) {
   double v = Output();
-  if (params_.noise_std > 0) v += params_.noise_std * noise_.Normal();
+  v += NoiseSample(noise_, params_.noise_std, params_.noise_bound);
   y(0) = v;
 }
 

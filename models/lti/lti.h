@@ -39,6 +39,7 @@ struct LtiParams {
   double gain = 1.0;                  ///< Output unit per input unit, multiplies N/D.
   double delay = 0.0;                 ///< s, input dead time (any value >= 0, exact).
   double noise_std = 0.0;             ///< Output unit, std of white measurement noise.
+  double noise_bound = 0.0;           ///< Output unit, half-width of uniform white noise.
   double initial_output = 0.0;        ///< Output unit, y(0) at equilibrium (0 = at rest).
 
   template <class A>
@@ -59,6 +60,10 @@ struct LtiParams {
              "input dead time; fractional multiples of the step are exact (split ZOH)",
              NonNegative());
     a->Visit("noise_std", &noise_std, "-", "std of white noise added to y/plant/output",
+             NonNegative());
+    a->Visit("noise_bound", &noise_bound, "-",
+             "half-width b of white noise uniform on [-b, b] added to y/plant/output (adds to "
+             "noise_std's Gaussian noise)",
              NonNegative());
     a->Visit("initial_output", &initial_output, "-",
              "output at t = 0; nonzero starts at the equilibrium giving it (input held at "

@@ -2,7 +2,9 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <algorithm>
 #include <functional>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -369,6 +371,46 @@ TEST_CASE("noise: deterministic per seed, different between seeds, right std", "
   CHECK(x(0) == 0.0);
 }
 
+TEST_CASE("uniform noise: within +-bound, flat, std bound/sqrt(3), Gaussian stream unchanged",
+          "[lti]") {
+  LtiParams p;
+  p.noise_bound = 0.16;
+  const Input zero = [](int) { return 0.0; };
+  LtiModel a(p, 0.002, 1);
+  const std::vector<double> y = Simulate(&a, zero, 40000);
+  double sum = 0, sq = 0, lo = 1, hi = -1;
+  int low_quarter = 0;
+  for (double v : y) {
+    sum += v;
+    sq += v * v;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+    low_quarter += v < -0.08 ? 1 : 0;
+  }
+  const double n = static_cast<double>(y.size());
+  CHECK(lo >= -0.16);
+  CHECK(hi < 0.16);
+  CHECK(lo < -0.159);  // the whole interval is reached
+  CHECK(hi > 0.159);
+  CHECK(std::abs(sum / n) < 0.002);
+  CHECK(std::sqrt(sq / n) == Approx(0.16 / std::sqrt(3.0)).epsilon(0.02));
+  // A flat density: a quarter of the samples in [-0.16, -0.08).
+  CHECK(low_quarter / n == Approx(0.25).epsilon(0.03));
+  // Gaussian-only noise draws what it drew before the uniform option (no uniform draw).
+  LtiParams g;
+  g.noise_std = 0.05;
+  LtiModel b(g, 0.002, 1);
+  const std::vector<double> yg = Simulate(&b, zero, 10);
+  NoiseStream stream(DeriveSeed(1, "y/plant/output"));
+  for (double v : yg) CHECK(v == 0.05 * stream.Normal());
+  // Negative or non-finite bounds are configuration errors naming the key.
+  LtiParams bad;
+  bad.noise_bound = -0.1;
+  CHECK_THROWS_WITH(bad.Validate(), Catch::Contains("noise_bound"));
+  bad.noise_bound = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(bad.Validate(), Catch::Contains("noise_bound"));
+}
+
 TEST_CASE("SplitDelay snaps near-integer ratios only", "[lti]") {
   int d = -1;
   double f = -1;
@@ -394,7 +436,7 @@ TEST_CASE("registry entry: describe, expand, make, channels", "[lti]") {
   for (const ParamRow& r : e.describe()) keys.push_back(r.key);
   CHECK(keys == std::vector<std::string>{"num", "den", "zeros", "poles", "complex_zeros",
                                          "complex_poles", "gain", "delay", "noise_std",
-                                         "initial_output"});
+                                         "noise_bound", "initial_output"});
   const toml::table expanded = e.expand(nullptr, "model.params", "test.toml");
   REQUIRE(expanded["den"].as_array());
   CHECK(expanded["den"].as_array()->size() == 5);
