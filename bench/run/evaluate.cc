@@ -71,6 +71,10 @@ void TrackingMetrics(const Scenario& s, const Recording& rec, const TrackingSpec
   m["ise"] = Ise(t, err);
   m["itae"] = Itae(t, err);
   m["max_abs_error"] = PeakAbs(err);
+  // sqrt(∫e² dt / T) over the evaluated span T (trapezoidal, as u_rms), and the signed error
+  // of the last (finite) sample: the error a tracking run ends with.
+  m["rms_error"] = Rms(t, err);
+  m["final_error"] = err.back();
   m["steady_state_error"] =
       SteadyStateError(t, err, std::min(s.report.steady_state_window, rec.time.back()));
 
@@ -162,7 +166,9 @@ std::string MetricUnit(const std::string& metric, const std::string& unit) {
   if (metric == "iae" || metric == "model_error") return none ? "s" : u + "*s";
   if (metric == "ise") return none ? "s" : u + "^2*s";
   if (metric == "itae") return none ? "s^2" : u + "*s^2";
-  return unit;  // peak, max_abs_error, steady_state_error, model_max_error, tv, u_peak, u_rms
+  // peak, max_abs_error, rms_error, final_error, steady_state_error, model_max_error, tv,
+  // u_peak, u_rms
+  return unit;
 }
 
 nlohmann::ordered_json JsonNumber(double v) {

@@ -53,8 +53,8 @@ struct Summary {
 /// ("(N*m)^2*s"); a dimensionless channel ("-") leaves s alone.
 std::string MetricUnit(const std::string& metric, const std::string& unit);
 
-/// Metrics per tracked pair (step info, IAE/ISE/ITAE, steady-state and model-following
-/// error) and per command (TV, peak, RMS, saturation fraction), named "<element>.<metric>";
+/// Metrics per tracked pair (step info, IAE/ISE/ITAE, max, RMS and final error, steady-state
+/// and model-following error) and per command (TV, peak, RMS, saturation fraction), named "<element>.<metric>";
 /// then the model's own metrics (ModelEntry::metrics of scenario.model.type for the
 /// expanded scenario.model.params, AddModelMetrics); then the scenario's checks. A diverged
 /// run fails every check.
