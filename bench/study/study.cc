@@ -228,6 +228,7 @@ std::vector<StudyRow> RowsOf(const Study& study, const std::vector<Condition>& p
         row.metric_values = jobs[j].metric_values;
         row.metric_units = jobs[j].metric_units;
         row.missing = jobs[j].missing;
+        row.notes = jobs[j].notes;
         if (!jobs[j].error.empty()) {
           row.metrics = StudyMetrics{};
           row.metrics.status = "error";
@@ -251,8 +252,10 @@ std::vector<StudyRow> RowsOf(const Study& study, const std::vector<Condition>& p
 }  // namespace
 
 StudyResult RunStudy(const StudyOptions& opt) {
-  const Study study = LoadStudy(opt.study_path);
-  if (study.layout == "sweep") return RunSweepStudy(study, opt);
+  const Study loaded = LoadStudy(opt.study_path);
+  if (loaded.layout == "sweep") return RunSweepStudy(loaded, opt);
+  // The tabulated study: every [[pairs]] row in `metrics` (study.toml keeps the file's form).
+  const Study study = WithPairRows(loaded);
   std::mutex print_mutex;
   const auto say = [&](const std::string& line) {
     if (opt.quiet) return;
@@ -366,7 +369,10 @@ StudyResult RunStudy(const StudyOptions& opt) {
   const std::string unit =
       study.layout == "step" ? TableUnit(study, jobs.empty() ? base : jobs.front().scenario)
                              : std::string();
-  if (study.layout == "metrics") CheckPlotChannels(study, jobs);
+  if (study.layout == "metrics") {
+    CheckPlotChannels(study, jobs);
+    CheckStudyPairs(study, points, jobs, job_of);
+  }
   std::atomic<size_t> done{0};
   ParallelFor(jobs.size(), opt.jobs, [&](size_t i) {
     std::string what;
@@ -384,6 +390,11 @@ StudyResult RunStudy(const StudyOptions& opt) {
                     study.controllers[jobs[i].controller].label, what));
   });
 
+  // The paired-difference metrics, from the on and off runs' records.
+  const std::vector<std::pair<std::string, std::string>> pair_failures =
+      study.layout == "metrics" ? ComputeStudyPairs(study, points, &jobs, job_of)
+                                : std::vector<std::pair<std::string, std::string>>{};
+
   StudyResult out;
   out.dir = stage.target().string();
   out.rows = RowsOf(study, points, jobs, job_of);
@@ -396,6 +407,7 @@ StudyResult RunStudy(const StudyOptions& opt) {
     verdicts.Judge(tuned[k].ok, fmt::format("{}/tune/{}", study.name, label),
                    "could not be tuned (its rows not run): " + tuned[k].error);
   }
+  for (const auto& [where, message] : pair_failures) verdicts.Fail(where, message);
   size_t unstable = 0, not_settled = 0;
   for (const StudyRun& r : jobs) {
     const std::string where = study.name + "/" + r.folder;
@@ -424,6 +436,7 @@ StudyResult RunStudy(const StudyOptions& opt) {
     // A metric that no run's summary.json has is a name the model does not produce (a typo,
     // or a channel no run records): a failed verdict naming it and the metrics there are.
     for (size_t i = 0; i < study.metrics.size(); ++i) {
+      if (study.PairIndex(study.metrics[i]) >= 0) continue;  // Computed above, not read.
       bool found = false, any_ran = false;
       std::set<std::string> keys;
       for (const StudyRun& r : jobs) {
@@ -459,13 +472,24 @@ StudyResult RunStudy(const StudyOptions& opt) {
     }
     out.exit_code = verdicts.exit_code();
     out.verdicts = verdicts.SummaryLine();
-    const ordered_json j =
+    ordered_json j =
         StudyMetricsJson(study, opt, out, jobs, job_of, tuned, video_errors, plot_error);
+    if (!study.pairs.empty()) {
+      // "pairs" after "metrics", before "plot_channels".
+      ordered_json with_pairs;
+      for (auto it = j.begin(); it != j.end(); ++it) {
+        if (it.key() == "plot_channels") {
+          with_pairs["pairs"] = StudyPairsJson(study, points, jobs, job_of);
+        }
+        with_pairs[it.key()] = it.value();
+      }
+      j = std::move(with_pairs);
+    }
     WriteFileAtomically(dir + "/study.json", j.dump(2) + "\n");
   }
   WriteFileAtomically(dir + "/study.toml",
                       "# The effective study (defaults written out, paths resolved).\n" +
-                          TomlToString(TomlWriter::ToTable(study)));
+                          TomlToString(TomlWriter::ToTable(loaded)));
   stage.Commit();
 
   if (!opt.quiet) {

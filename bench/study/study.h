@@ -186,6 +186,48 @@ struct StudyLine {
   }
 };
 
+/// One `[[pairs]]` entry of layout = "metrics": a paired-difference metric. For every
+/// controller and axis point the run of case `on` and the run of case `off` (the same
+/// controller and axis point) are paired, and `statistic` of their recorded `channel`'s
+/// difference on - off, sample by sample on their common record grid, is added to the `on`
+/// run's metrics as `name` (e.g. "u_rms due to noise alone": u_noisy - u_clean).
+struct StudyPair {
+  std::string name;               ///< The metric it adds, <element>.<metric>; unique.
+  std::string label;              ///< Table row label; "" = the name.
+  std::string channel;            ///< A recorded channel <role>/<element>/<quantity>.
+  std::string statistic = "rms";  ///< rms | peak_abs | tv of d = on - off.
+  std::string on;                 ///< Case label of the runs with the effect.
+  std::string off;                ///< Case label of the same runs without it.
+  double scale = 1;               ///< Display unit per SI unit (table.md).
+  std::string unit;               ///< Display unit; "" = the channel's SI unit.
+
+  template <class A>
+  void Serialize(A* a) {
+    if constexpr (requires { a->Require("name"); }) {
+      a->Require("name");
+      a->Require("channel");
+      a->Require("on");
+      a->Require("off");
+    }
+    a->Visit("name", &name, "-",
+             "the metric it adds to the `on` case's runs, <element>.<metric>, e.g. "
+             "motor.noise_u_rms");
+    a->Visit("label", &label, "-", "table row label; \"\" = the name");
+    a->Visit("channel", &channel, "-",
+             "recorded channel whose on - off difference is taken, e.g. u/motor/voltage");
+    a->VisitEnum("statistic", &statistic, PairStatistics(),
+                 "of d = on - off sample by sample: rms = sqrt(∫d² dt / T) (trapezoidal), "
+                 "peak_abs = max |d|, tv = Σ |d[k+1] - d[k]|");
+    a->Visit("on", &on, "-", "case label of the runs with the effect (they get the metric)");
+    a->Visit("off", &off, "-",
+             "case label of the same controller and axis point without the effect");
+    a->Visit("scale", &scale, "-", "display unit per SI unit (table.md)", Positive());
+    a->Visit("unit", &unit, "-", "display unit; \"\" = the channel's SI unit");
+  }
+  /// The statistics a pair may take: rms, peak_abs, tv.
+  static std::vector<std::string> PairStatistics() { return {"rms", "peak_abs", "tv"}; }
+};
+
 /// A study file, read strictly (unknown key = ConfigError with file:line:col). Paths are
 /// relative to the study file; LoadStudy resolves them.
 struct Study {
@@ -227,6 +269,9 @@ struct Study {
   std::string baseline;                    ///< Controller label of the % reduction; "" none.
   std::vector<std::string> plot_channels;  ///< Overlay plots per condition.
   bool render = false;                     ///< videos/<condition>.mp4.
+  /// Paired-difference metrics; a pair's row is where `metrics` lists its name, else after
+  /// the metrics in [[pairs]] order (WithPairRows).
+  std::vector<StudyPair> pairs;
   // sweep layout (also `metrics`, `metric_labels`, `metric_scales`, `metric_units`)
   StudySweep sweep;                         ///< The swept parameter.
   std::vector<StudySweepCase> sweep_cases;  ///< Key `cases`; empty = one case "base".
@@ -237,6 +282,11 @@ struct Study {
   std::string MetricLabel(size_t i) const;
   double MetricScale(size_t i) const;
   std::string MetricUnitGiven(size_t i) const;
+  /// Index in `pairs` of the pair named `metric`, -1 if none.
+  int PairIndex(const std::string& metric) const;
+  /// Whether row `metric` belongs in the tables of a condition of case `case_label`: a pair's
+  /// row only in its `on` case, every other metric everywhere.
+  bool MetricShownIn(const std::string& metric, const std::string& case_label) const;
 
   std::string source_file;  ///< The file it was read from.
   std::string base_dir;     ///< Directory relative paths are resolved against.
@@ -305,6 +355,10 @@ struct Study {
                "recorded channels plotted per condition, every controller overlaid");
       a->Visit("render", &render, "-",
                "a video per condition: the controllers' runs side by side (videos/)");
+      a->Visit("pairs", &pairs, "-",
+               "paired-difference metrics {name, label, channel, statistic, on, off, scale, "
+               "unit}: statistic of channel(on case) - channel(off case) per controller and "
+               "axis point, a row of the on case's tables");
     }
     a->Visit("controllers", &controllers, "-", "the controllers compared");
     a->Visit("axes", &axes, "-", "grid axes: scenario keys and their values");
@@ -342,6 +396,29 @@ struct Study {
     a->Visit("zero_line", &zero_line, "-", "a horizontal dashed line at metric = 0 in the plots");
   }
 };
+
+/// The study of the metrics layout as RunStudy tabulates it: every pair not listed in
+/// `metrics` appended to it in [[pairs]] order, and metric_labels / metric_scales /
+/// metric_units filled to one entry per metric, a pair's row taking its pair's label, scale
+/// and unit. Other layouts are returned unchanged.
+Study WithPairRows(const Study& study);
+
+/// The value of one pair: statistic of d = on - off of a channel on the two runs' common
+/// record grid.
+struct PairValue {
+  double value = std::numeric_limits<double>::quiet_NaN();  ///< Channel unit; NaN: < 2 rows.
+  size_t samples = 0;    ///< Rows used (the common finite part).
+  bool partial = false;  ///< Fewer rows than the longer record (a diverged run).
+};
+
+/// `statistic` (rms | peak_abs | tv, StudyPair) of on(channel) - off(channel) sample by
+/// sample over the common finite part of the two records: the rows both have, a diverged
+/// run's last row (its non-finite one) dropped, up to the first non-finite value of the
+/// channel in either. Throws ConfigError if a record lacks the channel or the two record
+/// times differ on the common part (the pair needs the same scenario periods).
+PairValue ComputePairValue(const Recording& on, bool on_diverged, const Recording& off,
+                           bool off_diverged, const std::string& channel,
+                           const std::string& statistic);
 
 /// Reads a study file strictly, resolves its paths against the file's directory, fills the
 /// default channels (x/E/Q, y/E/Q) and checks the referenced files exist and the tuner
@@ -429,6 +506,7 @@ struct StudyRow {
   std::vector<double> metric_values;
   std::vector<std::string> metric_units;
   std::vector<std::string> missing;
+  std::vector<std::string> notes;  ///< metrics layout: notes of its pairs (a diverged partner).
 };
 
 /// What RunStudy produced.

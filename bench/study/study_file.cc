@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -106,6 +107,46 @@ double Study::MetricScale(size_t i) const {
 }
 std::string Study::MetricUnitGiven(size_t i) const {
   return i < metric_units.size() ? metric_units[i] : std::string();
+}
+
+int Study::PairIndex(const std::string& metric) const {
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    if (pairs[i].name == metric) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+bool Study::MetricShownIn(const std::string& metric, const std::string& case_label) const {
+  const int p = PairIndex(metric);
+  return p < 0 || pairs[p].on == case_label;
+}
+
+Study WithPairRows(const Study& study) {
+  if (study.layout != "metrics" || study.pairs.empty()) return study;
+  Study out = study;
+  for (const StudyPair& p : study.pairs) {
+    if (std::find(out.metrics.begin(), out.metrics.end(), p.name) == out.metrics.end()) {
+      out.metrics.push_back(p.name);
+    }
+  }
+  out.metric_labels.clear();
+  out.metric_scales.clear();
+  out.metric_units.clear();
+  for (size_t i = 0; i < out.metrics.size(); ++i) {
+    const int p = out.PairIndex(out.metrics[i]);
+    const bool given = i < study.metrics.size();
+    if (p >= 0) {
+      out.metric_labels.push_back(study.pairs[p].label);
+      out.metric_scales.push_back(study.pairs[p].scale);
+      out.metric_units.push_back(study.pairs[p].unit);
+    } else {
+      out.metric_labels.push_back(given && i < study.metric_labels.size() ? study.metric_labels[i]
+                                                                          : "");
+      out.metric_scales.push_back(given ? study.MetricScale(i) : 1.0);
+      out.metric_units.push_back(given ? study.MetricUnitGiven(i) : "");
+    }
+  }
+  return out;
 }
 
 std::vector<std::string> StudyTuneTypes() {
@@ -222,6 +263,88 @@ void ValidateMetricList(const Study& s) {
   }
 }
 
+/// The tracking and command metric names Evaluate writes (README "Metric definitions"): a
+/// pair named <element>.<one of these> would collide with a run's own metric.
+const std::set<std::string>& GenericMetricNames() {
+  static const std::set<std::string> names = {
+      "iae",          "ise",           "itae",        "max_abs_error", "rms_error",
+      "final_error",  "steady_state_error", "rise_time", "settling_time", "overshoot",
+      "undershoot",   "peak",          "peak_time",   "model_error",   "model_max_error",
+      "tv",           "u_peak",        "u_rms",       "saturation_fraction"};
+  return names;
+}
+
+/// The [[pairs]] of the metrics layout: names <element>.<metric>, unique, not a generic
+/// metric; channels <role>/<element>/<quantity>; on and off distinct case labels; a pair row
+/// listed in `metrics` takes its label, scale and unit from [[pairs]] only.
+void ValidatePairs(const Study& s) {
+  std::set<std::string> names;
+  std::string case_labels;
+  for (const StudyCase& c : s.cases) case_labels += (case_labels.empty() ? "" : ", ") + c.label;
+  for (size_t i = 0; i < s.pairs.size(); ++i) {
+    const StudyPair& p = s.pairs[i];
+    const std::string at = fmt::format("pairs[{}]", i);
+    const size_t dot = p.name.find('.');
+    if (dot == std::string::npos || dot == 0 || dot + 1 == p.name.size()) {
+      throw KeyError(at + ".name",
+                     fmt::format("{}.name = '{}': expected a metric name <element>.<metric> "
+                                 "(e.g. motor.noise_u_rms)",
+                                 at, p.name));
+    }
+    if (GenericMetricNames().count(p.name.substr(dot + 1))) {
+      throw KeyError(at + ".name",
+                     fmt::format("{}.name = '{}' is the name of a run's own metric (README "
+                                 "\"Metric definitions\"); name the difference, e.g. {}.noise_{}",
+                                 at, p.name, p.name.substr(0, dot), p.name.substr(dot + 1)));
+    }
+    if (!names.insert(p.name).second) {
+      throw KeyError(at + ".name", fmt::format("{}.name = '{}' appears twice in [[pairs]]", at,
+                                               p.name));
+    }
+    const ChannelName c = SplitChannelName(p.channel);
+    if (c.element.empty() || c.quantity.empty() || c.role.size() != 1) {
+      throw KeyError(at + ".channel",
+                     fmt::format("{}.channel = '{}' is not a channel name "
+                                 "<role>/<element>/<quantity> (e.g. u/motor/voltage)",
+                                 at, p.channel));
+    }
+    for (const auto& [key, label] :
+         {std::pair<const char*, const std::string*>{"on", &p.on}, {"off", &p.off}}) {
+      bool found = false;
+      for (const StudyCase& sc : s.cases) found |= sc.label == *label;
+      if (!found) {
+        throw KeyError(at + "." + key,
+                       fmt::format("{}.{} = '{}' is not the label of a [[cases]] entry; "
+                                   "labels: {}",
+                                   at, key, *label,
+                                   case_labels.empty() ? "(none: the study has no [[cases]])"
+                                                       : case_labels));
+      }
+    }
+    if (p.on == p.off) {
+      throw KeyError(at + ".off", fmt::format("{}: on and off are the same case '{}'; pair the "
+                                              "case with the effect and the case without it",
+                                              at, p.on));
+    }
+    // A pair's row listed in `metrics` is displayed with the pair's own label, scale, unit.
+    const auto listed = std::find(s.metrics.begin(), s.metrics.end(), p.name);
+    if (listed == s.metrics.end()) continue;
+    const size_t m = listed - s.metrics.begin();
+    const bool label_given = m < s.metric_labels.size() && !s.metric_labels[m].empty();
+    const bool scale_given = m < s.metric_scales.size() && s.metric_scales[m] != 1;
+    const bool unit_given = m < s.metric_units.size() && !s.metric_units[m].empty();
+    if (label_given || scale_given || unit_given) {
+      throw KeyError(label_given   ? "metric_labels"
+                     : scale_given ? "metric_scales"
+                                   : "metric_units",
+                     fmt::format("metrics[{}] = '{}' is the row of {}: leave its metric_labels, "
+                                 "metric_scales and metric_units entries \"\", 1, \"\" and give "
+                                 "label, scale and unit in the [[pairs]] entry",
+                                 m, p.name, at));
+    }
+  }
+}
+
 }  // namespace
 
 void StudySweep::Validate() const {
@@ -319,6 +442,7 @@ void Study::Validate() const {
   }
   if (layout == "metrics") {
     ValidateMetricList(*this);
+    ValidatePairs(*this);
     if (!baseline.empty()) {
       bool found = false;
       std::string labels_text;
@@ -424,7 +548,7 @@ Study ParseStudy(const std::string& text, const std::string& file) {
     if (node) s.locations[path] = WhereIs(file, node->source());
   };
   for (const auto& [k, node] : root) note(std::string(k.str()), &node);
-  for (const char* section : {"controllers", "axes", "cases", "lines"}) {
+  for (const char* section : {"controllers", "axes", "cases", "lines", "pairs"}) {
     const toml::array* arr = root.get(section) ? root.get(section)->as_array() : nullptr;
     if (!arr) continue;
     for (size_t i = 0; i < arr->size(); ++i) {

@@ -1,8 +1,10 @@
 // The numbers of one study run (bench/study/study.h): step info, E_ss, IAE, and the
-// classification by the trailing-window classifier of bench/report/oscillation.h.
+// classification by the trailing-window classifier of bench/report/oscillation.h; the
+// paired-difference value of the metrics layout's [[pairs]].
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -80,6 +82,68 @@ StudyMetrics ComputeStudyMetrics(const Recording& rec, bool diverged, const Stud
     m.classification = "not settled";
   }
   return m;
+}
+
+}  // namespace lb
+
+namespace lb {
+
+namespace {
+
+/// Rows of `rec` that count: a diverged run's last row (the non-finite one) is dropped.
+size_t FiniteRows(const Recording& rec, bool diverged) {
+  if (!diverged || rec.rows() == 0) return rec.rows();
+  for (const auto& c : rec.columns) {
+    if (!std::isfinite(c.back())) return rec.rows() - 1;
+  }
+  return rec.rows();
+}
+
+}  // namespace
+
+PairValue ComputePairValue(const Recording& on, bool on_diverged, const Recording& off,
+                           bool off_diverged, const std::string& channel,
+                           const std::string& statistic) {
+  const int a = on.Find(channel), b = off.Find(channel);
+  if (a < 0 || b < 0) {
+    throw ConfigError(fmt::format("pair: channel '{}' is not recorded by the {} run", channel,
+                                  a < 0 ? "on" : "off"));
+  }
+  const size_t on_rows = FiniteRows(on, on_diverged), off_rows = FiniteRows(off, off_diverged);
+  size_t n = std::min(on_rows, off_rows);
+  const std::vector<double>& x = on.columns[a];
+  const std::vector<double>& y = off.columns[b];
+  for (size_t k = 0; k < n; ++k) {
+    if (!std::isfinite(x[k]) || !std::isfinite(y[k])) {
+      n = k;
+      break;
+    }
+    const double t = on.time[k];
+    if (std::abs(t - off.time[k]) > 1e-9 * std::max(1.0, std::abs(t))) {
+      throw ConfigError(fmt::format(
+          "pair on channel '{}': the two runs' record times differ at row {} ({:.9g} s vs "
+          "{:.9g} s); pair cases with the same duration, physics step, controller and record "
+          "periods",
+          channel, k, t, off.time[k]));
+    }
+  }
+  PairValue out;
+  out.samples = n;
+  out.partial = n < std::max(on.rows(), off.rows());
+  if (n < 2) return out;
+  std::vector<double> d(n);
+  for (size_t k = 0; k < n; ++k) d[k] = x[k] - y[k];
+  if (statistic == "rms") {
+    out.value = Rms(std::span<const double>(on.time.data(), n), d);
+  } else if (statistic == "peak_abs") {
+    out.value = PeakAbs(d);
+  } else if (statistic == "tv") {
+    out.value = TotalVariation(d);
+  } else {
+    throw ConfigError(fmt::format("pair: statistic '{}' is not one of rms, peak_abs, tv",
+                                  statistic));
+  }
+  return out;
 }
 
 }  // namespace lb

@@ -328,6 +328,7 @@ ordered_json StudyMetricsJson(const Study& study, const StudyOptions& opt,
     const StudyRow* b = base == SIZE_MAX ? nullptr : &out.rows[i - k + base];
     ordered_json values = ordered_json::object(), reductions = ordered_json::object();
     for (size_t m = 0; m < study.metrics.size(); ++m) {
+      if (!study.MetricShownIn(study.metrics[m], r.case_label)) continue;  // A pair's row.
       const double v = m < r.metric_values.size() ? r.metric_values[m]
                                                   : std::numeric_limits<double>::quiet_NaN();
       values[study.metrics[m]] = JsonNumber(v);
@@ -348,7 +349,8 @@ ordered_json StudyMetricsJson(const Study& study, const StudyOptions& opt,
                       {"error", r.metrics.status == "error" ? r.metrics.classification : ""},
                       {"metrics", std::move(values)},
                       {"reduction_percent", std::move(reductions)},
-                      {"missing", r.missing}};
+                      {"missing", r.missing},
+                      {"notes", r.notes}};
     const int jj = job_of[r.condition][k];
     if (jj >= 0 && runs[jj].result.diverged) {
       x["diverged_at"] = runs[jj].result.diverged_at;

@@ -87,6 +87,7 @@ struct StudyRun {
   std::vector<std::string> metric_units;  ///< Its summary.json unit ("" if missing).
   std::vector<std::string> missing;       ///< Study metrics summary.json does not have.
   std::vector<std::string> summary_keys;  ///< Every metric summary.json has (for messages).
+  std::vector<std::string> notes;         ///< Notes of its [[pairs]] values (table.md).
   UnitMap units;                          ///< Channel units of the recording (plots, video).
   // render = true: the body poses at the video's frame times and the model's spec.
   bool captured = false;
@@ -141,6 +142,11 @@ std::string ReadStudyMetrics(const Study& study, const Summary& sum, const RunRe
   for (const auto& [key, value] : sum.metrics) job->summary_keys.push_back(key);
   std::string line;
   for (const std::string& m : study.metrics) {
+    if (study.PairIndex(m) >= 0) {  // A pair's value comes from two runs, after both ran.
+      job->metric_values.push_back(std::numeric_limits<double>::quiet_NaN());
+      job->metric_units.push_back("");
+      continue;
+    }
     const auto it = sum.metrics.find(m);
     if (it == sum.metrics.end()) {
       job->missing.push_back(m);
@@ -180,6 +186,27 @@ std::string FirstMetricUnit(const std::vector<Run>& runs, size_t i) {
 /// summary.json unit (`units[i]`), display scale and display unit (given, else that unit).
 nlohmann::ordered_json StudyMetricListJson(const Study& study,
                                            const std::vector<std::string>& units);
+
+/// metrics layout, before the runs: every pair's channel is recorded by its on and off runs
+/// and the two have the same record grid (duration, physics step, controller and record
+/// periods). Throws ConfigError naming pairs[i] and what is recorded.
+void CheckStudyPairs(const Study& study, const std::vector<Condition>& points,
+                     const std::vector<StudyRun>& runs,
+                     const std::vector<std::vector<int>>& job_of);
+/// The `off` condition paired with condition `c` of pair `pair` (same axis point, case
+/// `off`); -1 if `c` is not of case `on`.
+int PairedCondition(const Study& study, const std::vector<Condition>& points, size_t pair,
+                    size_t c);
+/// metrics layout, after the runs: every pair's value into its on runs' metric_values (and
+/// units, notes). Returns the failures, one "where: message" each (a run not made, a name a
+/// run's summary.json already has, record times that differ).
+std::vector<std::pair<std::string, std::string>> ComputeStudyPairs(
+    const Study& study, const std::vector<Condition>& points, std::vector<StudyRun>* runs,
+    const std::vector<std::vector<int>>& job_of);
+/// metrics layout: study.json's "pairs": per pair its keys and per on run its value.
+nlohmann::ordered_json StudyPairsJson(const Study& study, const std::vector<Condition>& points,
+                                      const std::vector<StudyRun>& runs,
+                                      const std::vector<std::vector<int>>& job_of);
 
 /// metrics layout: study.json.
 nlohmann::ordered_json StudyMetricsJson(const Study& study, const StudyOptions& options,

@@ -228,6 +228,8 @@ std::string StudyMetricsTableMd(const Study& study, const std::vector<Condition>
     }
     md += "\n" + rule + "\n";
     for (size_t i = 0; i < study.metrics.size(); ++i) {
+      // A pair's row is in the tables of its `on` case only.
+      if (!study.MetricShownIn(study.metrics[i], points[c].case_label)) continue;
       const std::string unit = DisplayUnit(study, i, rows);
       md += "| " + study.MetricLabel(i) + (unit.empty() || unit == "-" ? "" : " (" + unit + ")") +
             " |";
@@ -265,6 +267,9 @@ std::string StudyMetricsTableMd(const Study& study, const std::vector<Condition>
                                "(`{}`).\n",
                                label, r->folder);
         }
+        for (const std::string& note : r->notes) {
+          notes += fmt::format("- {}: {}.\n", label, note);
+        }
         if (!r->missing.empty()) {
           notes += fmt::format("- {}: n/a = not in its summary.json: {} (the model computes "
                                "them from channels this run does not have or record).\n",
@@ -296,6 +301,7 @@ std::string StudyMetricsTableCsv(const Study& study, const std::vector<StudyRow>
     const StudyRow& r = rows[j];
     const std::vector<const StudyRow*> by = RowsOfCondition(rows, r.condition, nc);
     for (size_t i = 0; i < study.metrics.size(); ++i) {
+      if (!study.MetricShownIn(study.metrics[i], r.case_label)) continue;
       csv += CsvCell(r.condition_id) + "," + CsvCell(r.case_label);
       for (size_t a = 0; a < study.axes.size(); ++a) {
         csv += fmt::format(",{},{}", CsvNum(r.values[a]), CsvCell(r.labels[a]));
