@@ -272,6 +272,8 @@ struct Study {
   /// Paired-difference metrics; a pair's row is where `metrics` lists its name, else after
   /// the metrics in [[pairs]] order (WithPairRows).
   std::vector<StudyPair> pairs;
+  /// Plots of a pair's on case also draw its off runs' traces, dashed in the same colour.
+  bool plot_off = false;
   // sweep layout (also `metrics`, `metric_labels`, `metric_scales`, `metric_units`)
   StudySweep sweep;                         ///< The swept parameter.
   std::vector<StudySweepCase> sweep_cases;  ///< Key `cases`; empty = one case "base".
@@ -359,6 +361,9 @@ struct Study {
                "paired-difference metrics {name, label, channel, statistic, on, off, scale, "
                "unit}: statistic of channel(on case) - channel(off case) per controller and "
                "axis point, a row of the on case's tables");
+      a->Visit("plot_off", &plot_off, "-",
+               "true: the plots of a pair's on case also draw the off case's traces, dashed "
+               "in the controller's colour");
     }
     a->Visit("controllers", &controllers, "-", "the controllers compared");
     a->Visit("axes", &axes, "-", "grid axes: scenario keys and their values");

@@ -278,6 +278,10 @@ const std::set<std::string>& GenericMetricNames() {
 /// metric; channels <role>/<element>/<quantity>; on and off distinct case labels; a pair row
 /// listed in `metrics` takes its label, scale and unit from [[pairs]] only.
 void ValidatePairs(const Study& s) {
+  if (s.plot_off && s.pairs.empty()) {
+    throw KeyError("plot_off", "plot_off = true draws the off runs of [[pairs]] on the plots of "
+                               "their on case: give a [[pairs]] entry, or drop plot_off");
+  }
   std::set<std::string> names;
   std::string case_labels;
   for (const StudyCase& c : s.cases) case_labels += (case_labels.empty() ? "" : ", ") + c.label;

@@ -185,41 +185,62 @@ ordered_json StudyJson(const Study& study, const StudyOptions& opt, const StudyR
   return j;
 }
 
+XyPlot StudyChannelPlot(const Study& study, const std::vector<Condition>& points,
+                        const std::vector<StudyRun>& runs,
+                        const std::vector<std::vector<int>>& job_of, size_t c,
+                        const std::string& channel) {
+  const size_t nc = study.controllers.size();
+  const std::vector<std::string> shown = ShownLabels(points[c]);
+  XyPlot plot;
+  plot.title = fmt::format("{}: {}, {}", study.name,
+                           shown.empty() ? std::string("base")
+                                         : fmt::format("{}", fmt::join(shown, ", ")),
+                           channel);
+  plot.x_label = "time (s)";
+  // With plot_off: the off conditions of the pairs whose on case this condition is.
+  std::vector<int> offs;
+  if (study.plot_off) {
+    for (size_t i = 0; i < study.pairs.size(); ++i) {
+      const int o = PairedCondition(study, points, i, c);
+      if (o >= 0 && std::find(offs.begin(), offs.end(), o) == offs.end()) offs.push_back(o);
+    }
+  }
+  std::string unit;
+  const auto add = [&](int j, size_t k, const std::string& suffix, bool dashed) {
+    if (j < 0 || !runs[j].error.empty()) return;
+    const Recording& rec = runs[j].result.recording;
+    const int col = rec.Find(channel);
+    if (col < 0 || rec.rows() == 0) return;  // e.g. no actuator force without actuator
+    if (unit.empty()) {
+      const auto u = runs[j].units.find(channel);
+      if (u != runs[j].units.end()) unit = u->second;
+    }
+    XySeries series;
+    series.label = study.controllers[k].label + suffix +
+                   (runs[j].result.diverged ? std::string(" (diverged)") : std::string());
+    series.x = rec.time;
+    series.y = rec.columns[col];
+    series.dashed = dashed;
+    series.colour = static_cast<int>(k);  // A controller's on and off traces in one colour.
+    plot.series.push_back(std::move(series));
+  };
+  for (size_t k = 0; k < nc; ++k) {
+    add(job_of[c][k], k, "", false);
+    for (int o : offs) add(job_of[o][k], k, " (" + points[o].case_label + ")", true);
+  }
+  plot.y_label = unit.empty() ? channel : fmt::format("{} ({})", channel, unit);
+  return plot;
+}
+
 std::string WriteStudyChannelPlots(const Study& study, const std::vector<Condition>& points,
                                    const std::vector<StudyRun>& runs,
                                    const std::vector<std::vector<int>>& job_of,
                                    const std::string& dir,
                                    const std::function<void(const std::string&)>& say) {
-  const size_t nc = study.controllers.size();
   std::string plot_error;
   for (size_t c = 0; c < points.size() && !runs.empty(); ++c) {
-    const std::vector<std::string> shown = ShownLabels(points[c]);
     for (const std::string& channel : study.plot_channels) {
-      XyPlot plot;
-      plot.title = fmt::format("{}: {}, {}", study.name,
-                               shown.empty() ? std::string("base")
-                                             : fmt::format("{}", fmt::join(shown, ", ")),
-                               channel);
-      plot.x_label = "time (s)";
-      std::string unit;
-      for (size_t k = 0; k < nc; ++k) {
-        const int j = job_of[c][k];
-        if (j < 0 || !runs[j].error.empty()) continue;
-        const Recording& rec = runs[j].result.recording;
-        const int col = rec.Find(channel);
-        if (col < 0 || rec.rows() == 0) continue;  // e.g. no actuator force without actuator
-        if (unit.empty()) {
-          const auto u = runs[j].units.find(channel);
-          if (u != runs[j].units.end()) unit = u->second;
-        }
-        XySeries series;
-        series.label = study.controllers[k].label +
-                       (runs[j].result.diverged ? std::string(" (diverged)") : std::string());
-        series.x = rec.time;
-        series.y = rec.columns[col];
-        plot.series.push_back(std::move(series));
-      }
-      plot.y_label = unit.empty() ? channel : fmt::format("{} ({})", channel, unit);
+      const XyPlot plot = StudyChannelPlot(study, points, runs, job_of, c, channel);
       if (plot.series.empty()) continue;
       try {
         WriteXyPlot(plot, dir + "/plots", points[c].id + "__" + PathComponent(channel));

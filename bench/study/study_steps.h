@@ -19,6 +19,7 @@
 #include "bench/study/study.h"
 #include "bench/tune/tuned_controller.h"
 #include "models/model_spec.h"
+#include "renders/plots.h"
 #include "renders/render_run.h"
 
 namespace lb {
@@ -116,6 +117,13 @@ std::string StudyMetricsTableMd(const Study& study, const std::vector<Condition>
                                 const std::vector<StudyRow>& rows,
                                 const std::vector<StudyTuned>& tuned);
 std::string StudyMetricsTableCsv(const Study& study, const std::vector<StudyRow>& rows);
+/// metrics layout: the plot of `channel` in condition `c`: every controller's trace (colour =
+/// its index), and with `plot_off` after each its trace in the off condition of every pair
+/// whose on case `c` is, dashed in the same colour, labelled "<controller> (<off case>)".
+XyPlot StudyChannelPlot(const Study& study, const std::vector<Condition>& points,
+                        const std::vector<StudyRun>& runs,
+                        const std::vector<std::vector<int>>& job_of, size_t c,
+                        const std::string& channel);
 /// metrics layout: per condition and plot channel, every controller's trace overlaid in
 /// `dir`/plots/<condition>__<channel>.{png,svg}; returns the last error, "" if none.
 std::string WriteStudyChannelPlots(const Study& study, const std::vector<Condition>& points,

@@ -14,3 +14,6 @@ lb_add_test(quarter_car_study_test SOURCES quarter_car_study_test.cc LIBS lb_stu
 # layout = "sweep": strict parsing, a reduced mass-spring gain sweep end to end (tables against
 # summary.json, plots, --jobs independence), a bad key and an unknown metric.
 lb_add_test(study_sweep_test SOURCES study_sweep_test.cc LIBS lb_study)
+# layout = "metrics" [[pairs]]: parsing, ComputePairValue closed forms, the checks before the
+# runs, and a reduced DC-motor noisy/clean study checked against the runs' signals.csv.
+lb_add_test(study_pairs_test SOURCES study_pairs_test.cc LIBS lb_study)
