@@ -6,3 +6,7 @@ target_compile_definitions(loop_benchmark PRIVATE LB_SOURCE_DIR="${LB_ROOT}")
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_benchmark.cmake AND TARGET lb_renders)
   include(${CMAKE_CURRENT_SOURCE_DIR}/render_benchmark.cmake)
 endif()
+
+# ns per Controller::Step of every registered controller (controller_benchmark.cc).
+add_executable(controller_benchmark controller_benchmark.cc)
+target_link_libraries(controller_benchmark PRIVATE lb_controllers)
