@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -71,13 +72,53 @@ toml::table EffectiveWithout(const std::string& file, const std::vector<std::str
 TEST_CASE("DC motor: the noise-free and MRPID twins differ from the PID scenario only as stated",
           "[studies][dc_motor]") {
   const std::vector<std::string> labels = {"name", "description", "tags"};
-  CHECK(TomlToString(EffectiveWithout("dc_motor_pid_noise_free.toml", {}, labels)) ==
-        TomlToString(
-            EffectiveWithout("dc_motor_pid.toml", {"model.params.noise_bound=0"}, labels)));
+  CHECK(
+      TomlToString(EffectiveWithout("dc_motor_pid_noise_free.toml", {}, labels)) ==
+      TomlToString(EffectiveWithout("dc_motor_pid.toml", {"model.params.noise_bound=0"}, labels)));
   std::vector<std::string> and_controller = labels;
   and_controller.push_back("controller");
   CHECK(TomlToString(EffectiveWithout("dc_motor_mrpid.toml", {}, and_controller)) ==
         TomlToString(EffectiveWithout("dc_motor_pid.toml", {}, and_controller)));
+}
+
+TEST_CASE("DC motor: the study's PID and MRPID are the scenarios' controllers",
+          "[studies][dc_motor]") {
+  // bench/studies/ch1_dc_motor.toml runs its controllers on the PID scenario through `set`
+  // overrides; read them raw (the study parser is not needed for this) and apply them.
+  const toml::table study =
+      toml::parse_file(std::string(LB_SOURCE_DIR) + "/bench/studies/ch1_dc_motor.toml");
+  const toml::array* controllers = study["controllers"].as_array();
+  REQUIRE(controllers != nullptr);
+  std::map<std::string, std::vector<std::string>> sets;
+  for (const toml::node& c : *controllers) {
+    const toml::table& t = *c.as_table();
+    std::vector<std::string>& set = sets[t["label"].value_or(std::string())];
+    if (const toml::array* a = t["set"].as_array()) {
+      for (const toml::node& v : *a) set.push_back(v.value_or(std::string()));
+    }
+  }
+  REQUIRE(sets.count("PID") == 1);
+  REQUIRE(sets.count("MRPID") == 1);
+  auto controller_of = [](const std::string& file, const std::vector<std::string>& set) {
+    const Scenario s = LoadScenario(kDir + file, set);
+    return TomlToString(*ScenarioToToml(s)["controller"].as_table());
+  };
+  CHECK(controller_of("dc_motor_pid.toml", sets["PID"]) == controller_of("dc_motor_pid.toml", {}));
+  CHECK(controller_of("dc_motor_pid.toml", sets["MRPID"]) ==
+        controller_of("dc_motor_mrpid.toml", {}));
+  // Every controller runs equally long (the wavenet PID's set is checked once it exists).
+  double duration = -1;
+  for (const auto& [label, set] : sets) {
+    INFO(label);
+    std::vector<std::string> durations;
+    for (const std::string& o : set) {
+      if (o.rfind("duration=", 0) == 0) durations.push_back(o);
+    }
+    REQUIRE(durations.size() == 1);
+    const double d = std::stod(durations[0].substr(9));
+    if (duration < 0) duration = d;
+    CHECK(d == duration);
+  }
 }
 
 TEST_CASE("DC motor: type 1 without integral action, and a load offset of -w/K_P = -w/K_H",
@@ -216,10 +257,10 @@ TEST_CASE("DC motor: under noise the PID command is far rougher than the MRPID's
     for (size_t k = 0; k < a.size(); ++k) d[k] = a[k] - b[k];
     return Rms(d);
   };
-  // Measured (40 s, seed 1): the command due to the noise alone 21.5 V RMS (PID) vs 0.377 V
-  // (MRPID), ratio 57; total variation of the noisy command 1.22e5 V vs 1343 V, ratio 91.
-  // The PID's is the unfiltered derivative, K_D/T (n(k) - n(k-1)) with K_D/T = 150 V/rad; the
-  // MRPID drops D1 (K_L = 0) and low-passes the rest. Asserted: a factor 10 either way.
+  // Measured (40 s, the scenarios' seed): the command due to the noise alone 21.5 V RMS
+  // (PID) vs 0.377 V (MRPID), ratio 57; total variation of the noisy command 1.22e5 V vs 1343 V,
+  // ratio 91. The PID's is the unfiltered derivative, K_D/T (n(k) - n(k-1)) with K_D/T = 150 V/rad;
+  // the MRPID drops D1 (K_L = 0) and low-passes the rest. Asserted: both ratios above 10.
   const double pid_noise = noise_only(pid, pid_clean);
   const double mrpid_noise = noise_only(mrpid, mrpid_clean);
   INFO("noise-only u RMS: PID " << pid_noise << " V, MRPID " << mrpid_noise << " V");
