@@ -163,12 +163,14 @@ TEST_CASE("DC motor: the PID command is K_P e + K_D (e(k) - e(k-1))/T, no deriva
   CHECK(worst < 1e-6);
 }
 
-TEST_CASE("DC motor: the MRPID command is the sum of its db2 band terms, delayed 21 samples",
-          "[studies][dc_motor]") {
-  // The a trous bank of controllers/mrpid/README.md from its product filter P (zero phase, 7
-  // taps): A_0 = 1, A_j = A_(j-1) * P(z^(2^(j-1))), D_j = A_(j-1) - A_j, all centred on lag 21.
+/// The MRPID's causal impulse response for dc_motor_mrpid.toml's gains, u(k) = sum_i h_i e(k - i):
+/// the a trous bank of controllers/mrpid/README.md built from its product filter P (zero
+/// phase, 7 taps), A_0 = 1, A_j = A_(j-1) * P(z^(2^(j-1))), D_j = A_(j-1) - A_j, all centred on
+/// lag 21, then u = K_H A3 + K_M1 D3 + K_M2 D2 + K_L D1 with [0.3, 4, 10, 0].
+constexpr int kDelay = 21, kTaps = 2 * kDelay + 1;
+constexpr double kH = 0.3, kM1 = 4, kM2 = 10, kL = 0;
+std::vector<double> MrpidTaps() {
   const std::vector<double> p = {-1 / 32.0, 0, 9 / 32.0, 16 / 32.0, 9 / 32.0, 0, -1 / 32.0};
-  constexpr int kDelay = 21, kTaps = 2 * kDelay + 1;
   std::vector<std::vector<double>> a = {std::vector<double>(kTaps, 0.0)};
   a[0][kDelay] = 1;
   for (int j = 1; j <= 3; ++j) {
@@ -176,25 +178,24 @@ TEST_CASE("DC motor: the MRPID command is the sum of its db2 band terms, delayed
     std::vector<double> next(kTaps, 0.0);
     for (int i = 0; i < kTaps; ++i) {
       if (a.back()[i] == 0) continue;
-      for (int m = -3; m <= 3; ++m) {
-        const int at = i + m * hole;
-        REQUIRE(at >= 0);
-        REQUIRE(at < kTaps);
-        next[at] += a.back()[i] * p[m + 3];
-      }
+      for (int m = -3; m <= 3; ++m) next.at(i + m * hole) += a.back()[i] * p[m + 3];
     }
     a.push_back(next);
   }
-  // u = K_H A3 + K_M1 D3 + K_M2 D2 + K_L D1 (dc_motor_mrpid.toml: [0.3, 4, 10, 0]).
   std::vector<double> taps(kTaps);
-  const double k_h = 0.3, k_m1 = 4, k_m2 = 10, k_l = 0;
   for (int i = 0; i < kTaps; ++i) {
-    taps[i] = k_h * a[3][i] + k_m1 * (a[2][i] - a[3][i]) + k_m2 * (a[1][i] - a[2][i]) +
-              k_l * (a[0][i] - a[1][i]);
+    taps[i] = kH * a[3][i] + kM1 * (a[2][i] - a[3][i]) + kM2 * (a[1][i] - a[2][i]) +
+              kL * (a[0][i] - a[1][i]);
   }
+  return taps;
+}
+
+TEST_CASE("DC motor: the MRPID command is the sum of its db2 band terms, delayed 21 samples",
+          "[studies][dc_motor]") {
+  const std::vector<double> taps = MrpidTaps();
   double dc = 0;
   for (double h : taps) dc += h;
-  CHECK(dc == Approx(k_h).epsilon(1e-12));  // the details have zero DC gain
+  CHECK(dc == Approx(kH).epsilon(1e-12));  // the details have zero DC gain
 
   const RunResult run = Run("dc_motor_mrpid.toml");
   const std::vector<double> e = MeasuredError(run);
@@ -273,6 +274,12 @@ TEST_CASE("DC motor: under noise the PID command is far rougher than the MRPID's
   // RMS sigma sqrt((K_P + K_D/T)^2 + (K_D/T)^2) = 0.0924 * 212.3 = 19.6 V; the motor's
   // response to that command, measured and fed back, adds the rest (21.5 V measured).
   CHECK(pid_noise > 0.95 * 0.16 / std::sqrt(3.0) * std::hypot(0.3 + 150, 150));
+  // The MRPID's is its direct term too, sigma * |h| = 0.0924 V/rad * 4.12 = 0.381 V (K_M2 = 10
+  // on D2 is 77 % of |h|^2), and the motor hardly moves on it: within the sampling error of a
+  // 4001-sample RMS (about 1 %) times four.
+  double norm = 0;
+  for (double h : MrpidTaps()) norm += h * h;
+  CHECK(mrpid_noise == Approx(0.16 / std::sqrt(3.0) * std::sqrt(norm)).epsilon(0.04));
 }
 
 }  // namespace
