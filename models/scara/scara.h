@@ -1,7 +1,10 @@
 #pragma once
-/// The horizontal two-link SCARA of Lee (2008), Sec. 6 (see README.md).
+/// The two-link SCARA of Lee (2008), Sec. 6 (horizontal), and the same arm in a vertical plane
+/// (gravity in the plane of motion) for the planar robot of Cruz Tolentino et al. (2012), §3.2
+/// (see README.md).
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "bench/core/params.h"
@@ -11,9 +14,22 @@
 
 namespace lb {
 
-/// SCARA parameters. Defaults: Lee (2008), Sec. 6, as read in README.md. Both joints revolute about
-/// the vertical; gravity along the joint axes gives no gravity torque.
+/// The parameter sets of model.params.parameter_set.
+inline std::vector<std::string> ScaraParameterSets() { return {"lee_2008", "vertical_lab_arm"}; }
+
+/// The planes the arm can move in (model.params.plane).
+inline std::vector<std::string> ScaraPlanes() { return {"horizontal", "vertical"}; }
+
+/// m/s^2, the gravitational acceleration of every SCARA spec and of the reference.
+inline constexpr double kScaraGravity = 9.81;
+
+/// SCARA parameters. Defaults (set lee_2008): Lee (2008), Sec. 6, as read in README.md. Both
+/// joints revolute about the spec's z axis. plane = "horizontal": gravity along the joint axes
+/// (-z), no gravity torque. plane = "vertical": gravity along -y, in the plane of motion, so
+/// G(q) acts (angles measured from +x, +y up).
 struct ScaraParams {
+  std::string parameter_set = "lee_2008";  ///< lee_2008 | vertical_lab_arm.
+  std::string plane = "horizontal";        ///< horizontal | vertical (gravity in the plane).
   double l1 = 0.35;          ///< m, link 1 length (joint 1 to joint 2).
   double l2 = 0.20;          ///< m, link 2 length (joint 2 to the tool).
   double m1 = 11.17;         ///< kg, link 1 mass.
@@ -35,12 +51,20 @@ struct ScaraParams {
   double torque_limit2 = 1e3;  ///< N*m, joint 2 torque limit.
   int resolver_counts = 4096;  ///< counts/rev of the motor-side resolvers (0 = exact angle).
   double angle_noise = 0;    ///< rad, std of white noise on the measured joint angles.
+  double angle_noise_bound = 0;  ///< rad, half-width of uniform white noise on measured angles.
   double rate_noise = 0;     ///< rad/s, std of white noise on the measured joint rates.
   std::vector<double> initial_angles{0.0, 0.0};  ///< rad, q(0).
   std::vector<double> initial_rates{0.0, 0.0};   ///< rad/s, q'(0).
 
   template <class A>
   void Serialize(A* a) {
+    a->VisitEnum("parameter_set", &parameter_set, ScaraParameterSets(),
+                 "the set the other keys start from: lee_2008 (the horizontal SCARA of Lee 2008, "
+                 "Sec. 6) or vertical_lab_arm (a small two-servo arm in a vertical plane, "
+                 "README.md); a key given beside it overrides the set");
+    a->VisitEnum("plane", &plane, ScaraPlanes(),
+                 "plane of motion: horizontal (gravity along the joint axes, no gravity torque) "
+                 "or vertical (gravity along -y, in the plane of motion)");
     a->Visit("l1", &l1, "m", "link 1 length, joint 1 to joint 2", Positive());
     a->Visit("l2", &l2, "m", "link 2 length, joint 2 to the tool", Positive());
     a->Visit("m1", &m1, "kg", "link 1 mass", Positive());
@@ -69,6 +93,9 @@ struct ScaraParams {
              Range(0, 1e9));
     a->Visit("angle_noise", &angle_noise, "rad", "std of white noise on measured angles",
              NonNegative());
+    a->Visit("angle_noise_bound", &angle_noise_bound, "rad",
+             "half-width of uniform white noise on measured angles (adds to angle_noise)",
+             NonNegative());
     a->Visit("rate_noise", &rate_noise, "rad/s", "std of white noise on measured rates",
              NonNegative());
     a->Visit("initial_angles", &initial_angles, "rad", "joint angles at t = 0 [q1, q2]");
@@ -81,12 +108,20 @@ struct ScaraParams {
 /// resolver angle and rate sensors, the tool point, friction elements, visuals.
 ModelSpec BuildScaraSpec(const ScaraParams& p);
 
-/// The hand-derived M(q) q'' + C(q, q') q' = tau integrated with classical RK4, written
+/// The hand-derived M(q) q'' + C(q, q') q' + G(q) = tau integrated with classical RK4, written
 /// from the closed-form equations (independent of the spec).
 std::unique_ptr<Plant> MakeScaraReferencePlant(const ScaraParams& p, double step);
 
 /// Closed-form joint-space inertia matrix (incl. payload and reflected rotor inertia).
 Eigen::Matrix2d ScaraMassMatrix(const ScaraParams& p, double q2);
+
+/// Closed-form gravity torque G(q) (N*m; incl. payload): zero for plane = "horizontal"; for
+/// "vertical" G1 = (m1 lc1 + (m2 + mp) l1) g cos q1 + (m2 lc2 + mp l2) g cos(q1 + q2),
+/// G2 = (m2 lc2 + mp l2) g cos(q1 + q2).
+Eigen::Vector2d ScaraGravityTorque(const ScaraParams& p, const Eigen::Vector2d& q);
+
+/// The parameters of the set `name` (ScaraParameterSets()); throws ConfigError listing the sets.
+ScaraParams ScaraParameterSet(const std::string& name);
 
 ModelEntry ScaraModelEntry();
 

@@ -1,4 +1,5 @@
-// The SCARA reference: the closed-form two-link equations of motion integrated with RK4.
+// The SCARA reference: the closed-form two-link equations of motion (with the gravity torque of
+// the vertical plane) integrated with RK4.
 // Written from the textbook Lagrangian (models/scara/README.md), not from the ModelSpec.
 
 #include <fmt/format.h>
@@ -16,9 +17,9 @@ class ScaraReferencePlant : public Plant {
 
   std::string Describe() const override {
     return fmt::format(
-        "analytic reference: closed-form SCARA M(q)q'' + C(q,q')q' = tau, classical RK4 "
-        "(double), h = {:g} s",
-        h_);
+        "analytic reference: closed-form SCARA M(q)q'' + C(q,q')q' + G(q) = tau ({} plane), "
+        "classical RK4 (double), h = {:g} s",
+        p_.plane, h_);
   }
   int num_q() const override { return 2; }
   double step() const override { return h_; }
@@ -53,12 +54,14 @@ class ScaraReferencePlant : public Plant {
  private:
   // x = (q1, q2, q1', q2'); returns x'.
   Eigen::Vector4d Derivative(const Eigen::Vector4d& x, const Eigen::Vector2d& tau) const {
-    const double q2 = x[1], dq1 = x[2], dq2 = x[3];
+    const double q1 = x[0], q2 = x[1], dq1 = x[2], dq2 = x[3];
     const Eigen::Matrix2d m = ScaraMassMatrix(p_, q2);
     // Coriolis/centrifugal: h = (m2*lc2 + mp*l2) * l1 * sin q2.
     const double h = (p_.m2 * p_.lc2 + p_.payload_mass * p_.l2) * p_.l1 * std::sin(q2);
     const Eigen::Vector2d c(-h * dq2 * (2 * dq1 + dq2), h * dq1 * dq1);
-    const Eigen::Vector2d qdd = m.ldlt().solve(tau - c);
+    // Gravity (zero in the horizontal plane).
+    const Eigen::Vector2d g = ScaraGravityTorque(p_, Eigen::Vector2d(q1, q2));
+    const Eigen::Vector2d qdd = m.ldlt().solve(tau - c - g);
     return Eigen::Vector4d(dq1, dq2, qdd[0], qdd[1]);
   }
 
