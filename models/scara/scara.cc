@@ -157,18 +157,20 @@ ScaraParams ScaraParameterSet(const std::string& name) {
     p.plane = "vertical";
     p.l1 = 0.25;
     p.l2 = 0.20;
-    p.m1 = 0.20;  // aluminium bar and the elbow servo
-    p.m2 = 0.10;
+    p.m1 = 0.35;  // aluminium link 1 and the elbow servo on it
+    p.m2 = 0.20;  // aluminium link 2 and its tool
     p.lc1 = 0.14;
-    p.lc2 = 0.10;
-    p.i1 = 1.5e-3;
-    p.i2 = 3.5e-4;
+    p.lc2 = 0.11;
+    p.i1 = 3.0e-3;
+    p.i2 = 1.2e-3;
     p.gear1 = 1;  // the potentiometers read the output shafts
     p.gear2 = 1;
-    p.viscous1 = 0.02;
-    p.viscous2 = 0.02;
-    p.torque_limit1 = 2.0;
-    p.torque_limit2 = 1.0;
+    // The servos' back-EMF and gear-train damping at the output shaft, N^2 K_t K_e / R with
+    // N = 200, K_t = K_e = 0.01 V*s/rad, R = 4 ohm.
+    p.viscous1 = 1.0;
+    p.viscous2 = 1.0;
+    p.torque_limit1 = 3.0;  // ~30 kg*cm hobby servos
+    p.torque_limit2 = 1.5;
     p.resolver_counts = 0;
     p.initial_angles = {-M_PI / 2, 0.0};  // hanging
     return p;
