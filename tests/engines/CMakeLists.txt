@@ -7,5 +7,6 @@ lb_add_test(closed_chain_test SOURCES closed_chain_test.cc $<TARGET_OBJECTS:lb_t
 # against M + diag(J), energy, and the refusals.
 lb_add_test(armature_test SOURCES armature_test.cc LIBS lb_bullet lb_ode)
 # The SCARA in a vertical plane: G(q) closed form against the spec, held by G(q) on every
-# realisation, the acceleration from rest, the horizontal default unchanged.
-lb_add_test(scara_vertical_test SOURCES scara_vertical_test.cc LIBS lb_models)
+# realisation, the acceleration from rest, the horizontal default unchanged; the planar-robot
+# scenarios (the MRPID's gravity sag k_H e = G(q), the potentiometer noise bound).
+lb_add_test(scara_vertical_test SOURCES scara_vertical_test.cc LIBS lb_run)

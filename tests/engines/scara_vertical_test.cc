@@ -8,6 +8,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "bench/run/runner.h"
+#include "bench/scenario/scenario.h"
 #include "models/kinematics.h"
 #include "models/model.h"
 #include "models/registry.h"
@@ -145,6 +147,60 @@ TEST_CASE(
                     Catch::Contains("horizontal") && Catch::Contains("vertical"));
   CHECK_THROWS_WITH(Expand("parameter_set = \"lee\""),
                     Catch::Contains("lee_2008") && Catch::Contains("vertical_lab_arm"));
+}
+
+const std::string kSource = std::string(LB_SOURCE_DIR) + "/";
+
+/// The last recorded value of `channel`.
+double Last(const Recording &r, const std::string &channel) {
+  const int i = r.Find(channel);
+  REQUIRE(i >= 0);
+  return r.columns[i].back();
+}
+
+TEST_CASE("planar robot MRPID: at rest under gravity k_H e = G(q) (no integral action)",
+          "[scara]") {
+  const Scenario s = LoadScenario(kSource + "bench/scenarios/planar_robot_mrpid.toml");
+  const ScaraParams p = ParamsFromTable<ScaraParams>(s.model.params);
+  const RunResult run = RunScenario(s, "reference");
+  REQUIRE_FALSE(run.diverged);
+  const Recording &r = run.recording;
+  const Eigen::Vector2d q(Last(r, "x/joint1/angle"), Last(r, "x/joint2/angle"));
+  const Eigen::Vector2d e(Last(r, "r/joint1/angle") - q[0], Last(r, "r/joint2/angle") - q[1]);
+  const Eigen::Vector2d rate(Last(r, "x/joint1/rate"), Last(r, "x/joint2/rate"));
+  const Eigen::Vector2d k_h(4.7, 12.0);  // A3 gains of the scenario (the chapter's k_H)
+  const Eigen::Vector2d g = ScaraGravityTorque(p, q);
+  INFO("e = " << e.transpose() << " rad, G = " << g.transpose() << " N*m");
+  CHECK(rate.norm() < 1e-6);                     // at rest
+  CHECK(e[0] > 0.1);                             // a real sag: link 1 hangs below the set point
+  CHECK(std::abs(k_h[0] * e[0] - g[0]) < 1e-5);  // N*m
+  CHECK(std::abs(k_h[1] * e[1] - g[1]) < 1e-5);
+  // The command equals the gravity torque it holds.
+  CHECK(std::abs(Last(r, "u/joint1/torque") - g[0]) < 1e-5);
+  CHECK(std::abs(Last(r, "u/joint2/torque") - g[1]) < 1e-5);
+}
+
+TEST_CASE("planar robot noisy case: the potentiometer noise fills +-angle_noise_bound", "[scara]") {
+  const Scenario s = LoadScenario(
+      kSource + "bench/studies/ch1_planar_robot/planar_robot_noisy.toml", {"duration=2.0"});
+  const double bound = ParamsFromTable<ScaraParams>(s.model.params).angle_noise_bound;
+  REQUIRE(bound == 0.005);
+  const RunResult run = RunScenario(s, "reference");
+  REQUIRE_FALSE(run.diverged);
+  const Recording &r = run.recording;
+  for (const char *joint : {"joint1", "joint2"}) {
+    INFO(joint);
+    const auto &y = r.columns[r.Find(std::string("y/") + joint + "/angle")];
+    const auto &x = r.columns[r.Find(std::string("x/") + joint + "/angle")];
+    double worst = 0, mean = 0;
+    for (size_t k = 0; k < y.size(); ++k) {
+      worst = std::max(worst, std::abs(y[k] - x[k]));
+      mean += (y[k] - x[k]) / y.size();
+    }
+    CHECK(worst <= bound);
+    CHECK(worst > 0.99 * bound);  // 2000 uniform samples reach the edge
+    CHECK(std::abs(mean) < 0.05 * bound);
+  }
 }
 
 }  // namespace
