@@ -68,6 +68,11 @@ void HapticArmModelParams::Serialize(A* a) {
   a->Visit("encoder_counts", &encoder_counts, "counts/rev",
            "motor encoder counts (1024 lines x 4); joint resolution 2*pi/(counts*gear); 0 = exact",
            Range(0, 1e9));
+  a->Visit("angle_noise_bound", &angle_noise_bound, "rad",
+           "half-width of uniform white noise on each measured joint angle y/jointN/angle, "
+           "added before the encoder quantises it (the rate estimate, tip, Jacobian and gravity "
+           "torques stay noise-free); 0 = none",
+           NonNegative());
   a->Visit("joint_damping", &joint_damping, "N*m*s/rad", "viscous friction on joints 1-3 (assumed)",
            NonNegative());
   a->Visit("joint_coulomb", &joint_coulomb, "N*m",
@@ -365,7 +370,7 @@ ModelSpec BuildHapticArmSpec(const HapticArmModelParams& p) {
   for (int j = 0; j < 3; ++j) {
     const std::string name = fmt::format("joint{}", j + 1);
     s.sensors.push_back(JointSensorSpec{"y/" + name + "/angle", j, SensorQuantity::kPosition,
-                                        p.encoder_counts, p.gear[j], 0});
+                                        p.encoder_counts, p.gear[j], 0, p.angle_noise_bound});
   }
   for (int j = 0; j < 3; ++j) {
     const std::string name = fmt::format("joint{}", j + 1);

@@ -72,6 +72,10 @@ struct HapticArmModelParams {
   double stall_torque = 0.129;                 ///< N*m at the motor.
   double continuous_torque = 0.0286;           ///< N*m at the motor.
   int encoder_counts = 4096;    ///< counts/rev at the motor (1024 lines x 4); 0 = exact.
+  /// rad at the joint: half-width of uniform white noise added to each measured joint angle
+  /// before the encoder quantises it (y/jointN/angle only; the rate estimate, tip position,
+  /// Jacobian and gravity torques stay noise-free); 0 = none.
+  double angle_noise_bound = 0;
   double joint_damping = 5e-4;  ///< N*m*s/rad, viscous friction per joint (assumed).
   double joint_coulomb = 0.01;  ///< N*m, Coulomb friction per joint (assumed).
   std::vector<double> lower_limits{-1.0, -0.3, -0.5};  ///< rad, travel stops (assumed).
