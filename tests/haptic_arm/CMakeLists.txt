@@ -13,3 +13,6 @@ lb_add_test(haptic_arm_engines_test SOURCES haptic_arm_engines_test.cc LIBS lb_r
 # current amplifier, the velocity-source user's power and energy per cycle (Colgate & Schenkel),
 # the wall with the hand.
 lb_add_test(haptic_arm_loop_test SOURCES haptic_arm_loop_test.cc LIBS lb_run)
+# The wavelet-PID chapter's experiment (bench/scenarios/haptic_arm_ch1_*.toml): the PD's and the
+# MRPID's steady-state errors against N(theta)/K, the MRPID unstable at 1 kHz, the angle noise.
+lb_add_test(haptic_arm_ch1_test SOURCES haptic_arm_ch1_test.cc LIBS lb_run)
