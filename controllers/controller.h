@@ -14,6 +14,7 @@ struct ControllerSetup {
   SignalLayout measurements;     ///< y/...: inputs from the model's sensors.
   SignalLayout references;       ///< r/...: set-points from the scenario's sources.
   SignalLayout commands;         ///< u/...: outputs, one per model actuator.
+  double duration = 0;           ///< Run length (s) the controller will see; 0 = unknown.
 };
 
 /// A discrete controller: u_k = C(y_k, r_k), called every `period`.
@@ -27,6 +28,18 @@ class Controller {
   /// One sample at time t (s): reads y and r, writes every entry of u. No allocation, no throw.
   virtual void Step(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                     const Eigen::Ref<const Eigen::VectorXd>& r, Eigen::Ref<Eigen::VectorXd> u) = 0;
+
+  /// Controller-owned channels, role `c` (`c/<element>/<quantity>`, e.g. adapted gains or a
+  /// model's identification error), in the order ReadInternals writes them. Valid after
+  /// Configure; the runner records them after x (row order r, u, y, w, x, c) and checks them
+  /// for divergence like every channel. Default: none.
+  virtual const SignalLayout& internals() const {
+    static const SignalLayout kNone;
+    return kNone;
+  }
+  /// Writes the internals (internals().size() values, in its units) as they are after the last
+  /// Step; called after every Step. No allocation, no throw. Default: nothing.
+  virtual void ReadInternals(Eigen::Ref<Eigen::VectorXd> /*out*/) const {}
 };
 
 }  // namespace lb

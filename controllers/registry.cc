@@ -13,6 +13,7 @@
 #include "controllers/task_pd/task_pd.h"
 #include "controllers/tdc/tdc.h"
 #include "controllers/virtual_wall/virtual_wall.h"
+#include "controllers/wavenet_pid/wavenet_pid.h"
 
 namespace lb {
 
@@ -32,6 +33,10 @@ std::vector<ControllerEntry> ControllerRegistry() {
           "mrpid",
           "decentralized multiresolution PID: a trous Daubechies bands of the error, u = sum "
           "K_b e_b (Cruz Tolentino et al. 2012)"),
+      MakeControllerEntry<WavenetPid, WavenetPidParams>(
+          "wavenet_pid",
+          "decentralized self-tuning MRPID: a wavenet + IIR identifier (LMS) whose Jacobian "
+          "estimate tunes the band gains online (Cruz Tolentino et al. 2012, sec. 4)"),
       MakeControllerEntry<OpenLoop, OpenLoopParams>(
           "open_loop", "commands copied from the references: u/E/Q = scale r/E/Q + offset"),
       MakeControllerEntry<Relay, RelayParams>(

@@ -96,18 +96,33 @@ RunSetup BuildRun(const Scenario& s, const std::string& engine_in,
   run.controller = controller ? std::move(controller)
                               : FindController(s.controller.type).make(s.controller.params);
   ControllerSetup setup{s.controller.period, m.measurements(), run.reference_layout,
-                        m.commands()};
+                        m.commands(), s.duration};
   try {
     run.controller->Configure(setup);
+  } catch (const KeyError& e) {
+    throw ConfigError(fmt::format("{}: [controller] controller.params.{}: {}",
+                                  s.Where("controller.params." + e.key()), e.key(), e.what()));
   } catch (const ConfigError& e) {
     throw ConfigError(
         fmt::format("{}: [controller] {}", s.Where("controller.params.loops"), e.what()));
   }
 
-  // Recorded channels, in row order r, u, y, w, x.
+  // Controller-owned channels must be role c, named c/<element>/<quantity>, and unique.
+  const SignalLayout& internals = run.controller->internals();
+  for (const Channel& c : internals.channels()) {
+    const ChannelName parts = SplitChannelName(c.name);
+    if (parts.role != "c" || parts.element.empty() || parts.quantity.empty() ||
+        internals.Find(c.name) != &c - internals.channels().data()) {
+      throw ConfigError(fmt::format("{}: [controller] {}: internal channel '{}' is not a unique "
+                                    "c/<element>/<quantity> name",
+                                    s.Where("controller"), s.controller.type, c.name));
+    }
+  }
+
+  // Recorded channels, in row order r, u, y, w, x, c.
   std::vector<Channel> all;
   const SignalLayout* layouts[] = {&run.reference_layout, &m.commands(), &m.measurements(),
-                                   &m.disturbances(), &m.truth()};
+                                   &m.disturbances(), &m.truth(), &internals};
   for (const SignalLayout* l : layouts) {
     all.insert(all.end(), l->channels().begin(), l->channels().end());
   }
@@ -144,7 +159,7 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
 
   const int nr = run.reference_layout.size(), nu = model.commands().size(),
             ny = model.measurements().size(), nw = model.disturbances().size(),
-            nx = model.truth().size();
+            nx = model.truth().size(), nc = controller.internals().size();
   const int64_t total = s.TotalSteps();
   const int64_t n_ctrl = s.StepsPerControl();
   const int64_t n_rec = s.StepsPerRecord();
@@ -152,9 +167,9 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
   const double h = s.physics.step;
   const double limit = s.physics.divergence_limit;
 
-  Eigen::VectorXd r(nr), u(nu), y(ny), w(nw), w_rate(nw), x(nx), u_new(nu);
+  Eigen::VectorXd r(nr), u(nu), y(ny), w(nw), w_rate(nw), x(nx), u_new(nu), c(nc);
   const int ns = model.state_truth_size();
-  Eigen::VectorXd row(nr + nu + ny + nw + nx), rec_row(run.recorded.size());
+  Eigen::VectorXd row(nr + nu + ny + nw + nx + nc), rec_row(run.recorded.size());
   // Commands computed at tick k are applied from tick k + delay: a ring of pending commands.
   const int64_t ring = delay / n_ctrl + 2;
   Eigen::MatrixXd pending(nu, ring);
@@ -170,6 +185,8 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
   controller.Reset();
   u.setZero();
   y.setZero();
+  c.setZero();
+  if (nc > 0) controller.ReadInternals(c);
 
   // Channel names in row order, for the divergence report.
   auto channel_at = [&](int i) -> const Channel& {
@@ -180,7 +197,9 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
     if (i < ny) return model.measurements()[i];
     i -= ny;
     if (i < nw) return model.disturbances()[i];
-    return model.truth()[i - nw];
+    i -= nw;
+    if (i < nx) return model.truth()[i];
+    return controller.internals()[i - nx];
   };
   auto first_bad = [&](const Eigen::Ref<const Eigen::VectorXd>& v, int offset) {
     for (int i = 0; i < v.size(); ++i) {
@@ -208,7 +227,11 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
       bad = first_bad(y, nr + nu);
       if (bad < 0) {
         controller.Step(t, y, r, u_new);
-        bad = first_bad(u_new, nr);
+        if (nc > 0) {
+          controller.ReadInternals(c);
+          bad = first_bad(c, nr + nu + ny + nw + nx);
+        }
+        if (bad < 0) bad = first_bad(u_new, nr);
       }
       if (bad < 0) {
         if (delay == 0) {
@@ -235,7 +258,7 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
         model.GetTruth(x);
         if (bad < 0) bad = first_bad(x, nr + nu + ny + nw);
       }
-      row << r, u, y, w, x;
+      row << r, u, y, w, x, c;
       for (size_t c = 0; c < run.recorded_index.size(); ++c) {
         rec_row[c] = row[run.recorded_index[c]];
       }

@@ -36,7 +36,7 @@ struct RunSetup {
   std::vector<Source> references, disturbances;   ///< In layout order.
   SignalLayout reference_layout;                  ///< r/... channels.
   std::vector<int> disturbance_source;            ///< per model disturbance: source or -1.
-  std::vector<Channel> recorded;                  ///< Recorded channels (r, u, y, w, x).
+  std::vector<Channel> recorded;                  ///< Recorded channels (r, u, y, w, x, c).
   std::vector<int> recorded_index;                ///< Index into the full row.
 };
 
@@ -60,7 +60,8 @@ struct FrameHook {
 };
 
 /// Runs the loop. The loop itself neither throws nor allocates; a non-finite or
-/// out-of-limit state, measurement or command stops it as diverged, keeping what was recorded.
+/// out-of-limit state, measurement, controller internal (c/..., checked right after the
+/// controller's Step) or command stops it as diverged, keeping what was recorded.
 RunResult RunScenario(const Scenario& scenario, const std::string& engine,
                       const ProgressFn& progress = nullptr, const FrameHook& frames = {});
 

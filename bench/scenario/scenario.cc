@@ -192,8 +192,10 @@ ControllerSection ReadControllerSection(const toml::table* ctrl,
       ctrl ? SubTable(*ctrl, "params", "controller.params", file, false) : nullptr;
   c.params = entry.expand(params, "controller.params", file);
   if (params) {
-    if (const toml::node* loops = params->get("loops")) {
-      (*locations)["controller.params.loops"] = WhereIs(file, loops->source());
+    // Every parameter's line, so errors found when the controller is configured (a KeyError)
+    // point at the key.
+    for (const auto& [key, node] : *params) {
+      (*locations)["controller.params." + std::string(key.str())] = WhereIs(file, node.source());
     }
   }
   return c;

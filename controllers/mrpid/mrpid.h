@@ -13,6 +13,7 @@
 #include "bench/core/params.h"
 #include "controllers/controller.h"
 #include "controllers/loops.h"
+#include "controllers/mrpid/wavelet_bank.h"
 
 namespace lb {
 
@@ -78,16 +79,14 @@ public:
             const Eigen::Ref<const Eigen::VectorXd> &r,
             Eigen::Ref<Eigen::VectorXd> u) override;
 
-  /// Daubechies low-pass (scaling) filter h_0..h_(2M-1) of dbM, M = 1..4,
-  /// normalised sum h = sqrt(2), sum h^2 = 1 (the values of GSL's
-  /// gsl_wavelet_daubechies).
-  static std::vector<double> DaubechiesLowPass(int order);
-  /// Total delay d (samples) of the causal bank of dbM at level N: (2M - 1)(2^N
-  /// - 1).
-  static int BankDelay(int order, int level);
-  /// Causal impulse responses of the bands of dbM at level N, order A_N, D_N,
-  /// ..., D1, each of length 2 d + 1; they sum to the pure delay z^-d.
-  static std::vector<std::vector<double>> BandTaps(int order, int level);
+  /// The bank's tables (WaveletBank), kept here for callers of mrpid.
+  static std::vector<double> DaubechiesLowPass(int order) {
+    return WaveletBank::DaubechiesLowPass(order);
+  }
+  static int BankDelay(int order, int level) { return WaveletBank::BankDelay(order, level); }
+  static std::vector<std::vector<double>> BandTaps(int order, int level) {
+    return WaveletBank::BandTaps(order, level);
+  }
 
   /// Total delay d of the configured bank (samples).
   int delay() const { return delay_; }
@@ -95,7 +94,7 @@ public:
   int bands() const { return bands_; }
   /// Component `band` (0 = A_N, 1 = D_N, ..., N = D1) of loop `loop` at the
   /// last Step.
-  double component(int loop, int band) const { return loops_[loop].band[band]; }
+  double component(int loop, int band) const { return loops_[loop].bank.band(band); }
 
 private:
   /// Coefficients (fixed at Configure) and state (cleared by Reset) of one
@@ -104,21 +103,21 @@ private:
     LoopIndex index;
     std::vector<double> gain; ///< K_b per band.
     double lo = 0, hi = 0;
-    std::vector<double> history; ///< Past errors, stored twice (2 (2d + 1)).
-    std::vector<double> band;    ///< e_b at the last step.
-    double previous_sum =
-        0; ///< sum_b K_b e_b at the last step (incremental form).
-    double previous_u =
-        0; ///< Saturated output at the last step (incremental form).
+    WaveletBank bank;         ///< The error's filter bank.
+    double previous_sum = 0;  ///< sum_b K_b e_b at the last step (incremental form).
+    double previous_u = 0;    ///< Saturated output at the last step (incremental form).
   };
 
   MrpidParams params_;
   bool incremental_ = false;
-  int delay_ = 0, bands_ = 0, taps_ = 0; ///< d, N + 1, 2 d + 1.
-  std::vector<double> taps_flat_; ///< bands_ x taps_, band-major, lag 0 first.
-  std::vector<int> first_, last_; ///< Nonzero lag range of each band.
-  int write_ = 0;                 ///< Ring position of the newest error.
+  int delay_ = 0, bands_ = 0; ///< d, N + 1.
   std::vector<Loop> loops_;
 };
+
+/// Throws KeyError("level") when the bank delay of dbM at `level`, (2M - 1)(2^N - 1) samples
+/// of setup.period, is not shorter than setup.duration (when both are known); the message
+/// gives the delay in samples and seconds, the run length and the deepest level allowed.
+void CheckBankFitsRun(int order, int level, const ControllerSetup &setup,
+                      const std::string &controller);
 
 } // namespace lb
