@@ -268,6 +268,9 @@ std::vector<SignalGroup> PlotGroups(const Recording& rec, const UnitMap& units) 
   out.insert(out.end(), states.begin(), states.end());
   AddByUnit(rec, units, "disturbances", "disturbances",
             RoleTraces(parsed, rec, "w", TraceRole::kOther), &out);
+  // Controller-owned channels (role c: adapted gains, identification errors, ...), by unit.
+  AddByUnit(rec, units, "controller", "controller internals",
+            RoleTraces(parsed, rec, "c", TraceRole::kOther), &out);
   MakeIdsUnique(&out);
   return out;
 }
@@ -292,8 +295,8 @@ std::vector<SignalGroup> OverlayGroups(const Recording& rec, const UnitMap& unit
     ShortenCommandLabels(rec, &out);
     return out;
   }
-  // Named channels: r/y/x of one element and quantity share a group; u and w by unit.
-  std::vector<GroupTrace> commands, disturbances;
+  // Named channels: r/y/x of one element and quantity share a group; u, w and c by unit.
+  std::vector<GroupTrace> commands, disturbances, internals;
   std::map<std::string, size_t> index;
   for (const std::string& name : signals) {
     const int c = FindChannel(rec, name);
@@ -310,6 +313,10 @@ std::vector<SignalGroup> OverlayGroups(const Recording& rec, const UnitMap& unit
     }
     if (n.role == "w") {
       disturbances.push_back({c, -1, name, TraceRole::kOther});
+      continue;
+    }
+    if (n.role == "c") {
+      internals.push_back({c, -1, name, TraceRole::kOther});
       continue;
     }
     const std::string group_key = n.element + "/" + n.quantity;
@@ -334,6 +341,7 @@ std::vector<SignalGroup> OverlayGroups(const Recording& rec, const UnitMap& unit
   }
   AddByUnit(rec, units, "commands", "commands", commands, &out);
   AddByUnit(rec, units, "disturbances", "disturbances", disturbances, &out);
+  AddByUnit(rec, units, "controller", "controller internals", internals, &out);
   ShortenCommandLabels(rec, &out);
   return out;
 }

@@ -56,7 +56,8 @@ double TraceValue(const Recording& rec, const GroupTrace& trace, size_t i);
 /// - the true channels of quantities nothing measures (a motor's angle, rate and current, an
 ///   actuator's effort, a tool point, a transfer function's states), per element and unit
 ///   ("E_Q", or "E" for several quantities such as a point's x, y, z);
-/// - disturbances w/* ("disturbances", per unit).
+/// - disturbances w/* ("disturbances", per unit);
+/// - controller internals c/* ("controller", per unit).
 /// Every recorded channel is in exactly one group (errors aside); ids are unique.
 std::vector<SignalGroup> PlotGroups(const Recording& rec, const UnitMap& units = {});
 

@@ -115,6 +115,7 @@ void WavenetPidParams::Validate() const {
 WavenetPid::WavenetPid(WavenetPidParams params) : params_(std::move(params)) {
   mother_ = ParseMotherWavelet(params_.wavelet);
   gain_from_tracking_ = params_.gain_error != "identification";
+  feedback_measured_ = params_.model_feedback == "measured";
 }
 
 void WavenetPid::Configure(const ControllerSetup& setup) {
@@ -292,7 +293,7 @@ void WavenetPid::Step(double /*t*/, const Eigen::Ref<const Eigen::VectorXd>& y,
 
     for (int b = 0; b < bands_; ++b) l.band_past[b] = band[b];
     for (int j = n_fb - 1; j > 0; --j) l.yhat_past[j] = l.yhat_past[j - 1];
-    if (n_fb > 0) l.yhat_past[0] = yhat;
+    if (n_fb > 0) l.yhat_past[0] = feedback_measured_ ? y[l.index.y] : yhat;
     l.u_past = out;
   }
   ++k_;

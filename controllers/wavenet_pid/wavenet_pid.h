@@ -50,6 +50,9 @@ struct WavenetPidParams {
   double rate_gains = 0.05;        ///< mu_K.
   std::string gain_error = "tracking";  ///< Error of eq. (75): tracking (r - y) | identification.
   double feedback_input = 1;       ///< v(k) of eq. (42), constant (not defined by the chapter).
+  /// Past outputs the IIR feedback of eq. (42) reads: model (yhat, the chapter's eq. 41, a
+  /// parallel / output-error model) | measured (y, a series-parallel / equation-error model).
+  std::string model_feedback = "model";
   double dilation_floor = 1e-3;    ///< Smallest dilation a_l (s) the LMS may reach.
   std::string wavelet_bank = "db2";  ///< Daubechies filter bank of the MRPID law (db1..db4).
   int level = 3;                     ///< Decomposition level N: N + 1 gains.
@@ -89,6 +92,9 @@ struct WavenetPidParams {
                  "identification = y - yhat (the chapter's text)");
     a->Visit("feedback_input", &feedback_input, "-",
              "v of eq. (42), the constant multiplying the IIR feedback", Range(-1e6, 1e6));
+    a->VisitEnum("model_feedback", &model_feedback, {"model", "measured"},
+                 "past outputs of the IIR feedback: model = yhat(k-j) (eq. 41, parallel "
+                 "model), measured = y(k-j) (series-parallel model)");
     a->Visit("dilation_floor", &dilation_floor, "s", "smallest dilation a_l the LMS may reach",
              Positive());
     a->VisitEnum("wavelet_bank", &wavelet_bank, {"db1", "db2", "db3", "db4"},
@@ -140,7 +146,7 @@ class WavenetPid : public Controller {
     std::vector<double> initial_gain;
     Learner learner;
     WaveletBank bank;
-    std::vector<double> yhat_past;  ///< yhat(k-1)..yhat(k-J).
+    std::vector<double> yhat_past;  ///< yhat(k-1)..yhat(k-J), or y(k-1)..y(k-J) (measured).
     std::vector<double> band_past;  ///< E_m(k-1).
     double u_past = 0;              ///< u(k-1), the command applied (saturated, finite).
     // Scratch, sized at Configure: psi and d psi / d b per lag m and neuron l (m-major), z per lag.
@@ -150,6 +156,7 @@ class WavenetPid : public Controller {
   WavenetPidParams params_;
   MotherWavelet mother_ = MotherWavelet::kMorlet;
   bool gain_from_tracking_ = true;
+  bool feedback_measured_ = false;
   double period_ = 0;
   int delay_ = 0, bands_ = 0;
   int64_t k_ = 0;  ///< Samples since Reset: t_k = k T.

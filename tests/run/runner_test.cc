@@ -3,6 +3,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <memory>
 #include <string>
 
 #include "bench/run/evaluate.h"
@@ -217,6 +218,92 @@ frequency = 7.0
     CHECK(rec->values[k] == Approx(0.002 * std::sin(wt * t)).margin(1e-15));
     CHECK(rec->rates[k] == Approx(0.002 * wt * std::cos(wt * t)).epsilon(1e-12));
   }
+}
+
+}  // namespace
+}  // namespace lb
+
+namespace lb {
+namespace {
+
+/// A controller with two internals: c/probe/count = samples so far, c/probe/echo = y[0]; from
+/// sample `bad_at` on, count is NaN. Commands u = r (open loop).
+class ProbeController : public Controller {
+ public:
+  explicit ProbeController(int bad_at) : bad_at_(bad_at) {
+    layout_.Add({"c/probe/count", "-", -INFINITY, INFINITY, "samples so far"});
+    layout_.Add({"c/probe/echo", "m", -INFINITY, INFINITY, "y[0]"});
+  }
+  void Configure(const ControllerSetup& setup) override { duration_ = setup.duration; }
+  void Reset() override { count_ = 0; }
+  void Step(double, const Eigen::Ref<const Eigen::VectorXd>& y,
+            const Eigen::Ref<const Eigen::VectorXd>& r, Eigen::Ref<Eigen::VectorXd> u) override {
+    ++count_;
+    echo_ = y[0];
+    u[0] = r[0];
+  }
+  const SignalLayout& internals() const override { return layout_; }
+  void ReadInternals(Eigen::Ref<Eigen::VectorXd> out) const override {
+    out[0] = count_ >= bad_at_ ? NAN : count_;
+    out[1] = echo_;
+  }
+  double duration_ = -1;
+
+ private:
+  SignalLayout layout_;
+  int bad_at_;
+  int count_ = 0;
+  double echo_ = 0;
+};
+
+TEST_CASE("controller internals are recorded after x as role c", "[runner][internals]") {
+  const Scenario s = ParseScenario(Integrator(0, 0.005), "c.toml");
+  auto probe = std::make_unique<ProbeController>(1 << 30);
+  ProbeController* seen = probe.get();
+  RunSetup setup = BuildRun(s, "", std::move(probe));
+  CHECK(seen->duration_ == s.duration);  // ControllerSetup::duration is the run length
+  const RunResult run = RunScenario(s, setup);
+  REQUIRE_FALSE(run.diverged);
+  const std::vector<Channel>& ch = run.recording.channels;
+  REQUIRE(ch.size() >= 2);
+  CHECK(ch[ch.size() - 2].name == "c/probe/count");  // row order r, u, y, w, x, c
+  CHECK(ch.back().name == "c/probe/echo");
+  CHECK(ch.back().unit == "m");
+  const std::vector<double> count = Column(run, "c/probe/count");
+  const std::vector<double> echo = Column(run, "c/probe/echo");
+  const std::vector<double> y = Column(run, "y/plant/output");
+  for (size_t k = 0; k < count.size(); ++k) {
+    // Read after every Step: the number of samples taken at ticks 0, 5, 10, ... up to k.
+    CHECK(count[k] == static_cast<double>(k / 5 + 1));
+    CHECK(echo[k] == y[k - k % 5]);  // the measurement of the last control sample
+  }
+}
+
+TEST_CASE("record.channels patterns select the c/ channels", "[runner][internals]") {
+  Scenario s = ParseScenario(Integrator(0, 0.005), "c.toml");
+  s.record.channels = {"c/*"};
+  RunSetup setup = BuildRun(s, "", std::make_unique<ProbeController>(1 << 30));
+  const RunResult run = RunScenario(s, setup);
+  REQUIRE(run.recording.channels.size() == 2);
+  CHECK(run.recording.channels[0].name == "c/probe/count");
+  CHECK(run.recording.channels[1].name == "c/probe/echo");
+  s.record.channels = {"c/probe/echo"};
+  RunSetup one = BuildRun(s, "", std::make_unique<ProbeController>(1 << 30));
+  REQUIRE(RunScenario(s, one).recording.channels.size() == 1);
+}
+
+TEST_CASE("a non-finite internal stops the run as diverged naming the c/ channel",
+          "[runner][internals]") {
+  const Scenario s = ParseScenario(Integrator(0, 0.005), "c.toml");
+  RunSetup setup = BuildRun(s, "", std::make_unique<ProbeController>(7));
+  const RunResult run = RunScenario(s, setup);
+  REQUIRE(run.diverged);
+  CHECK(run.diverged_channel == "c/probe/count");
+  // The 7th sample is taken at tick 30 (t = 0.03 s); the record keeps the rows up to it.
+  CHECK(run.diverged_at == Approx(0.03).margin(1e-12));
+  REQUIRE(run.recording.rows() == 31);
+  CHECK(std::isnan(Column(run, "c/probe/count").back()));
+  CHECK(Column(run, "c/probe/count")[29] == 6);
 }
 
 }  // namespace
