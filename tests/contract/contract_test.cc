@@ -232,6 +232,39 @@ TEST_CASE("contract: Step does not allocate", "[contract]") {
   }
 }
 
+TEST_CASE("contract: internals are unique c/ channels read back without allocating",
+          "[contract]") {
+  for (const ControllerEntry& e : ControllerRegistry()) {
+    const ControllerSetup s = SetupFor(e);
+    INFO("controller " << e.name);
+    std::unique_ptr<Controller> c = e.make(Params(e, false));
+    c->Configure(s);
+    const SignalLayout& internals = c->internals();
+    for (int i = 0; i < internals.size(); ++i) {
+      const ChannelName n = SplitChannelName(internals[i].name);
+      INFO("internal " << internals[i].name);
+      CHECK(n.role == "c");
+      CHECK_FALSE(n.element.empty());
+      CHECK_FALSE(n.quantity.empty());
+      CHECK(internals.Find(internals[i].name) == i);
+    }
+    Eigen::VectorXd y = Eigen::VectorXd::Constant(s.measurements.size(), 0.1);
+    Eigen::VectorXd r = Eigen::VectorXd::Constant(s.references.size(), 0.5);
+    Eigen::VectorXd u(s.commands.size());
+    Eigen::VectorXd v = Eigen::VectorXd::Constant(internals.size(), std::nan(""));
+    allocations = 0;
+    count_allocations = true;
+    for (int k = 0; k < 100; ++k) {
+      y[0] = 0.001 * k;
+      c->Step(k * s.period, y, r, u);
+      c->ReadInternals(v);
+    }
+    count_allocations = false;
+    REQUIRE(allocations == 0);
+    CHECK(v.allFinite());  // every internal written, finite on this bounded input
+  }
+}
+
 /// `layout` without the channel called `name`.
 SignalLayout Without(const SignalLayout& layout, const std::string& name) {
   SignalLayout out;
