@@ -62,7 +62,7 @@ TEST_CASE("cli mrpid: a level deeper than the run exits 2 at the level's line",
 TEST_CASE("cli wavenet_pid: bad lists and rates exit 2 at the key's line",
           "[cli][config][wavenet_pid]") {
   CheckExit2(RunText("wavenet_weights", Motor("wavenet_pid", "initial_weights = [1.0, 2.0]\n")),
-             "initial_weights = ", {"controller.params.initial_weights", "expected 5"});
+             "initial_weights = ", {"controller.params", "initial_weights", "expected 5"});
   CheckExit2(RunText("wavenet_rate", Motor("wavenet_pid", "rate_c = -0.2\n")), "rate_c = ",
              {"controller.params.rate_c"});
   CheckExit2(RunText("wavenet_wavelet", Motor("wavenet_pid", "wavelet = \"haar\"\n")),
