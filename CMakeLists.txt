@@ -53,7 +53,10 @@ function(lb_add_test name)
   target_include_directories(${name} PRIVATE ${LB_ROOT})
   target_compile_definitions(${name} PRIVATE LB_SOURCE_DIR="${LB_ROOT}"
                                              LB_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  # `-w NoTests`: a registered name that selects no test case fails instead of passing
+  # silently (CMake cuts a discovered name at a ';', so such a case would never run).
   catch_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
+                       EXTRA_ARGS -w NoTests
                        PROPERTIES TIMEOUT 600)
 endfunction()
 

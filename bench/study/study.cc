@@ -62,8 +62,8 @@ std::vector<std::string> ControllerOverrides(const Study& study, size_t k,
   return ov;
 }
 
-/// Every grid point x controller as a scenario (the point's base file with the controller's
-/// `set`, the `--set` overrides and the point's axis values), each with the study's step in
+/// Every grid point x controller as a scenario (the point's base file with its case's `set`,
+/// the controller's `set`, the `--set` overrides and the point's axis values), each with the study's step in
 /// the step layout. Throws ConfigError naming the condition.
 std::vector<std::vector<Scenario>> LoadGrid(const Study& study,
                                             const std::vector<Condition>& points,
@@ -72,7 +72,9 @@ std::vector<std::vector<Scenario>> LoadGrid(const Study& study,
   for (size_t c = 0; c < points.size(); ++c) {
     const Condition& p = points[c];
     for (size_t k = 0; k < study.controllers.size(); ++k) {
-      std::vector<std::string> ov = ControllerOverrides(study, k, overrides);
+      std::vector<std::string> ov = p.case_overrides;
+      const std::vector<std::string> controller_ov = ControllerOverrides(study, k, overrides);
+      ov.insert(ov.end(), controller_ov.begin(), controller_ov.end());
       ov.insert(ov.end(), p.overrides.begin(), p.overrides.end());
       // Without per-controller overrides every controller shares the point's scenario.
       if (k > 0 && study.controllers[k].set.empty() && study.controllers[0].set.empty()) {

@@ -107,6 +107,10 @@ struct StudyCase {
   std::string label;     ///< Table title part and folder name, unique.
   std::string scenario;  ///< Its base scenario (relative to the study file).
   std::string title;     ///< Table heading in the metrics layout; "" = the label.
+  /// Overrides "key.path=value" (as --set) of the case, applied first (then the controller's
+  /// `set`, the command line's --set and the axis values): a noise-free twin of a case is the
+  /// same scenario with set = ["model.params.noise_bound=0"].
+  std::vector<std::string> set;
 
   template <class A>
   void Serialize(A* a) {
@@ -117,6 +121,9 @@ struct StudyCase {
     a->Visit("label", &label, "-", "name of the case in the tables and its folder");
     a->Visit("scenario", &scenario, "-", "the case's base scenario (relative to the study file)");
     a->Visit("title", &title, "-", "heading of the case's table; \"\" = the label");
+    a->Visit("set", &set, "-",
+             "scenario overrides \"key.path=value\" of the case (as --set), applied first, e.g. "
+             "[\"model.params.noise_bound=0\"]");
   }
 };
 

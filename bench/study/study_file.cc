@@ -45,6 +45,7 @@ std::vector<Condition> GridOf(const Study& study) {
       c.case_index = static_cast<int>(i);
       c.case_label = study.cases[i].label;
       c.scenario = study.cases[i].scenario;
+      c.case_overrides = study.cases[i].set;
       points.push_back(std::move(c));
     }
   }
@@ -441,6 +442,15 @@ void Study::Validate() const {
         throw KeyError(fmt::format("cases[{}].label", i),
                        fmt::format("cases: label '{}' is not unique (as a folder name: {})",
                                    cases[i].label, PathComponent(cases[i].label)));
+      }
+      for (size_t k = 0; k < cases[i].set.size(); ++k) {
+        toml::table scratch;  // the syntax of the override, before any scenario is read
+        try {
+          ApplyOverride(&scratch, cases[i].set[k]);
+        } catch (const ConfigError& e) {
+          throw KeyError(fmt::format("cases[{}].set", i),
+                         fmt::format("case '{}': set[{}]: {}", cases[i].label, k, e.what()));
+        }
       }
     }
   }

@@ -101,7 +101,8 @@ ordered_json AxesJson(const Study& study) {
 ordered_json CasesJson(const Study& study) {
   ordered_json cases = ordered_json::array();
   for (const StudyCase& c : study.cases) {
-    cases.push_back({{"label", c.label}, {"scenario", c.scenario}, {"title", c.title}});
+    cases.push_back(
+        {{"label", c.label}, {"scenario", c.scenario}, {"title", c.title}, {"set", c.set}});
   }
   return cases;
 }

@@ -83,8 +83,10 @@ struct PidParams {
     a->Visit("c", &c, "-",
              "set-point weight of the derivative term: T_d d(c r - y)/dt; c = 0: "
              "no derivative kick");
-    a->Visit("n", &n, "-", "derivative filter: first-order low pass with time constant T_d/N",
-             Positive());
+    a->Visit("n", &n, "-",
+             "derivative filter: first-order low pass with time constant T_d/N; inf = no "
+             "filter (the plain backward difference T_d (e_k - e_(k-1))/T)",
+             Bounds{0, std::numeric_limits<double>::infinity(), true, false});
     a->Visit("u_min", &u_min, "u", "lower output limit (also the command channel's min)");
     a->Visit("u_max", &u_max, "u", "upper output limit (also the command channel's max)");
     a->VisitEnum("anti_windup", &anti_windup, {"back_calculation", "clamping", "none"},

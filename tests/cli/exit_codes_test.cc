@@ -243,7 +243,7 @@ std::string GivenPid(const std::string& k) {
          "\"r/load/angle\", command = \"u/motor/voltage\"}]\n";
 }
 
-TEST_CASE("exit codes: an unstable study cell is a result (0); a controller that cannot be "
+TEST_CASE("exit codes: an unstable study cell is a result (0), a controller that cannot be "
           "tuned is a failure (1)",
           "[cli][exit][study]") {
   const std::string dir = CaseDir("exit_study");

@@ -54,7 +54,7 @@ TEST_CASE("cli skyhook on a model without its channels exits 2 naming the channe
              {"command", "u/actuator/force", "u/cart/force"});
 }
 
-TEST_CASE("cli study, metrics layout: a reduced grid exits 0; a bad baseline exits 2",
+TEST_CASE("cli study, metrics layout: a reduced grid exits 0, a bad baseline exits 2",
           "[cli][study]") {
   const std::string dir = CaseDir("study_metrics");
   const std::string base = ShippedScenario("mass_spring_pid_step");

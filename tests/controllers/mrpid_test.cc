@@ -51,7 +51,7 @@ TEST_CASE(
     REQUIRE(h[n] == Approx(closed[n]).margin(1e-16));
 }
 
-TEST_CASE("mrpid: total delay (2M - 1)(2^N - 1); db2 at level 3 is 21 samples",
+TEST_CASE("mrpid: total delay (2M - 1)(2^N - 1), db2 at level 3 is 21 samples",
           "[mrpid]") {
   REQUIRE(Mrpid::BankDelay(2, 3) == 21);
   for (int order = 1; order <= 4; ++order) {
@@ -174,7 +174,7 @@ TEST_CASE("mrpid: the incremental form equals the positional form from rest",
   REQUIRE(max_u > 1);
 }
 
-TEST_CASE("mrpid: output limits saturate; the incremental form leaves "
+TEST_CASE("mrpid: output limits saturate, the incremental form leaves "
           "saturation at once",
           "[mrpid]") {
   Driver pos = MakeMrpid("gains = [1, 1, 1, 1]\nu_max = 0.5\n");

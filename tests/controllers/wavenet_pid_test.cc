@@ -289,7 +289,7 @@ TEST_CASE("wavenet_pid: Step does not allocate", "[wavenet_pid]") {
   REQUIRE(lb::testing::allocations == 0);
 }
 
-TEST_CASE("wavenet_pid: Reset restores behaviour; runs are deterministic", "[wavenet_pid]") {
+TEST_CASE("wavenet_pid: Reset restores behaviour, runs are deterministic", "[wavenet_pid]") {
   Driver d = MakeWavenet("");
   const PlantRun first = RunFirstOrderPlant(d, 3000, 4.0);
   d.controller().Reset();

@@ -275,7 +275,7 @@ class OpaqueDynamics final : public Dynamics {
 };
 
 TEST_CASE(
-    "point coupling: a realisation without shared force elements still gets its truth; "
+    "point coupling: a realisation without shared force elements still gets its truth, "
     "a hand needs them",
     "[forces][point_coupling][hand]") {
   ModelSpec spec = Slider(0.2);

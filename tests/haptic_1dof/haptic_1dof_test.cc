@@ -117,7 +117,7 @@ TEST_CASE("haptic_1dof: a d-sample delay moves the bound to b = (2 d + 1) K T / 
   CHECK(Measure("reference", Fine({K(1.06 * bound)})).w > 0);
 }
 
-TEST_CASE("haptic_1dof: a wall damper B adds B * integral of v^2; the bound b > K T / 2 + |B|",
+TEST_CASE("haptic_1dof: a wall damper B adds B * integral of v^2, the bound b > K T / 2 + |B|",
           "[haptic_1dof]") {
   // The backward difference B (p_k - p_{k-1}) / T takes B * sum dx_k dx_{k-1} / T ~ B * integral
   // of v^2 per cycle at the user's low frequency: W = (b + B - K T / 2) * integral of v^2. A
@@ -201,7 +201,7 @@ TEST_CASE("haptic_1dof: free bounce stable below K_crit = 2 (b + B) / T, growing
   }
 }
 
-TEST_CASE("haptic_1dof: Coulomb friction adds 4 F_c A per cycle; quantisation shifts W slightly",
+TEST_CASE("haptic_1dof: Coulomb friction adds 4 F_c A per cycle, quantisation shifts W slightly",
           "[haptic_1dof]") {
   // Coulomb friction (engines only: the reference is linear), same h, so the engine's own
   // first-order term cancels in the difference.

@@ -333,7 +333,7 @@ Tracking JointTracking(const RunResult& run, int j) {
   return out;
 }
 
-TEST_CASE("haptic_arm: the chapter's joint PD tracks the quintic; gravity compensation removes "
+TEST_CASE("haptic_arm: the chapter's joint PD tracks the quintic, gravity compensation removes "
           "the gravity sag, the Coulomb dead band remains",
           "[haptic_arm][loop]") {
   const Scenario s = LoadScenario(ScenarioPath("haptic_arm_quintic_pd.toml"));

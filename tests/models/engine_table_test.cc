@@ -75,7 +75,7 @@ TEST_CASE("engine table: an engine that cannot close a loop refuses a closed cha
   }
 }
 
-TEST_CASE("registry: every multibody model runs on every engine and its reference; lti on its "
+TEST_CASE("registry: every multibody model runs on every engine and its reference, lti on its "
           "reference only",
           "[registry]") {
   for (const ModelEntry& m : ModelRegistry()) {

@@ -360,7 +360,7 @@ TEST_CASE("quarter_car: with the dampers, kinetic + potential + dissipated energ
 }
 
 TEST_CASE("quarter_car: the unilateral tyre never pulls and the wheel leaves the road on a large "
-          "drop; the linear one pulls",
+          "drop, the linear one pulls",
           "[quarter_car]") {
   const QuarterCarParams p;
   const double static_load = QuarterCarStaticTyreLoad(p);
@@ -545,7 +545,7 @@ TEST_CASE("quarter_car: channels of the layout contract", "[quarter_car]") {
   }
 }
 
-TEST_CASE("quarter_car: parameter sets start the table; keys given override them", "[quarter_car]") {
+TEST_CASE("quarter_car: parameter sets start the table, keys given override them", "[quarter_car]") {
   const toml::table lin = Expand("parameter_set = \"lin_kanellakopoulos\"");
   const QuarterCarParams p = ParamsFromTable<QuarterCarParams>(lin);
   CHECK(p.sprung_mass == 290);

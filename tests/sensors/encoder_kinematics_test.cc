@@ -173,7 +173,7 @@ TEST_CASE("encoder kinematics: a 2-link arm's tip, Jacobian and gravity torques 
 
 TEST_CASE(
     "encoder kinematics: with encoders the 2-link arm reads its kinematics at floor-"
-    "quantised angles; the truth at the true angles",
+    "quantised angles, the truth at the true angles",
     "[sensors][encoder_kinematics]") {
   ModelSpec spec = testing::TwoLinkArm();
   const Eigen::Vector3d tip(testing::kLink2, 0, 0);
@@ -432,7 +432,7 @@ TEST_CASE(
 // ---- The allocation-free kinematics ----
 
 TEST_CASE(
-    "kinematics: the *Into variants equal the allocating functions; the gravity gradient "
+    "kinematics: the *Into variants equal the allocating functions, the gravity gradient "
     "is dV/dq",
     "[sensors][encoder_kinematics][kinematics]") {
   std::vector<ModelSpec> specs = {testing::ParallelogramArm(0.3, 0.2, -0.4),

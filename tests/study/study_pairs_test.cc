@@ -1,7 +1,8 @@
 // The paired-difference metrics of layout = "metrics" ([[pairs]], bench/study/README.md):
 // strict parsing with file:line, ComputePairValue on synthetic records (closed forms, a
 // diverged run's common finite part, record times that differ), the checks before the runs,
-// and a reduced DC-motor study end to end (a noisy, a clean and an identical clean case x two
+// and a reduced DC-motor study end to end (a noisy case, its noise-free twin by the case's `set`
+// and an identical clean file x two
 // step sizes x two controllers) whose pair values are checked against the difference of the
 // two runs' signals.csv, and are exactly zero for two identical cases.
 
@@ -287,7 +288,6 @@ std::vector<double> Column(const fs::path& run, const std::string& name, std::ve
 TEST_CASE("study pairs: a reduced DC-motor study end to end", "[study][metrics][pairs]") {
   TempDir dir("e2e");
   dir.Write("noisy.toml", MotorScenario("noise_bound = 0.01"));
-  dir.Write("clean.toml", MotorScenario(""));
   dir.Write("copy.toml", MotorScenario(""));
   const std::string study = dir.Write("s.toml", R"(name = "pairs"
 layout = "metrics"
@@ -299,7 +299,8 @@ label = "noisy"
 scenario = "noisy.toml"
 [[cases]]
 label = "clean"
-scenario = "clean.toml"
+scenario = "noisy.toml"
+set = ["model.params.noise_bound=0"]   # the case's own override: the noise-free twin
 [[cases]]
 label = "copy"
 scenario = "copy.toml"

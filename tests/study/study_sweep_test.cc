@@ -294,7 +294,7 @@ TEST_CASE("study sweep layout: a swept PID gain on the mass-spring cart end to e
   CHECK(svg(out1 / "plots/cart.iae.svg") == svg(out / "plots/cart.iae.svg"));
 }
 
-TEST_CASE("study sweep layout: a bad key stops before any run; an unknown metric fails",
+TEST_CASE("study sweep layout: a bad key stops before any run, an unknown metric fails",
           "[study][sweep]") {
   TempDir dir("bad");
   std::string text = SweepStudy("bad");

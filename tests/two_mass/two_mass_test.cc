@@ -379,7 +379,7 @@ TEST_CASE("two_mass: the rate estimate divides by the physics time since the las
   }
 }
 
-TEST_CASE("two_mass: channels are the same on every engine; a load loop names its command",
+TEST_CASE("two_mass: channels are the same on every engine, a load loop names its command",
           "[two_mass]") {
   const ModelEntry entry = FindModel("two_mass");
   const toml::table expanded = entry.expand(nullptr, "model.params", "test");
