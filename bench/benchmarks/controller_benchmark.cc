@@ -92,7 +92,8 @@ Setup HapticArm() {
   for (int j = 1; j <= 3; ++j) {
     s.channels.measurements.Add(Ch(fmt::format("y/joint{}/angle", j), "rad"));
   }
-  for (const char* a : {"x", "y", "z"}) s.channels.measurements.Add(Ch(std::string("y/tip/") + a, "m"));
+  for (const char* a : {"x", "y", "z"})
+    s.channels.measurements.Add(Ch(std::string("y/tip/") + a, "m"));
   for (const char* a : {"x", "y", "z"}) {
     for (int j = 1; j <= 3; ++j) {
       s.channels.measurements.Add(Ch(fmt::format("y/tip/jacobian_{}_joint{}", a, j), "m/rad"));
@@ -101,8 +102,10 @@ Setup HapticArm() {
   for (int j = 1; j <= 3; ++j) {
     s.channels.measurements.Add(Ch(fmt::format("y/joint{}/gravity_torque", j), "N*m"));
   }
-  for (const char* a : {"x", "y", "z"}) s.channels.references.Add(Ch(std::string("r/tip/") + a, "m"));
-  for (int j = 1; j <= 3; ++j) s.channels.commands.Add(Ch(fmt::format("u/joint{}/torque", j), "N*m"));
+  for (const char* a : {"x", "y", "z"})
+    s.channels.references.Add(Ch(std::string("r/tip/") + a, "m"));
+  for (int j = 1; j <= 3; ++j)
+    s.channels.commands.Add(Ch(fmt::format("u/joint{}/torque", j), "N*m"));
   return s;
 }
 
@@ -152,8 +155,8 @@ Timing TimeSteps(lb::Controller* c, const lb::ControllerSetup& s, int repeats, d
   const auto w0 = Clock::now();
   run(20000);
   const double warm = std::chrono::duration<double>(Clock::now() - w0).count() / 20000;
-  out.steps = std::clamp<int64_t>(static_cast<int64_t>(budget_s / std::max(warm, 1e-10)),
-                                  10000, 1000000);
+  out.steps =
+      std::clamp<int64_t>(static_cast<int64_t>(budget_s / std::max(warm, 1e-10)), 10000, 1000000);
   std::vector<double> ns;
   for (int rep = 0; rep < repeats; ++rep) {
     c->Reset();
@@ -173,8 +176,8 @@ std::string Share(double ns, double period_ns) {
 }
 
 void PrintRow(const std::string& controller, const std::string& config, const Timing& t) {
-  fmt::print("{:<14} {:<34} {:>10.1f} {:>14} {:>14} {:>9}{}\n", controller, config,
-             t.ns_per_step, Share(t.ns_per_step, 1e6), Share(t.ns_per_step, 1e5), t.steps,
+  fmt::print("{:<14} {:<34} {:>10.1f} {:>14} {:>14} {:>9}{}\n", controller, config, t.ns_per_step,
+             Share(t.ns_per_step, 1e6), Share(t.ns_per_step, 1e5), t.steps,
              t.finite ? "" : "  (non-finite u: its learning diverged on these inputs)");
 }
 
@@ -215,11 +218,12 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  fmt::print("Controller::Step cost, median of {} repetitions after a warm-up, each as many "
-             "steps as fit {:g} s (at most 1e6)\n",
-             repeats, budget);
-  fmt::print("{:<14} {:<34} {:>10} {:>14} {:>14} {:>9}\n", "controller", "configuration",
-             "ns/step", "fits 1 kHz", "fits 10 kHz", "steps");
+  fmt::print(
+      "Controller::Step cost, median of {} repetitions after a warm-up, each as many "
+      "steps as fit {:g} s (at most 1e6)\n",
+      repeats, budget);
+  fmt::print("{:<14} {:<34} {:>10} {:>14} {:>14} {:>9}\n", "controller", "configuration", "ns/step",
+             "fits 1 kHz", "fits 10 kHz", "steps");
   const std::vector<Setup> standard = {Siso(), ThreeLoops()};
   const std::vector<Setup> special = {QuarterCar(), HapticArm()};
   for (const lb::ControllerEntry& e : lb::ControllerRegistry()) {
@@ -256,8 +260,9 @@ int main(int argc, char** argv) {
                  e.name, reasons);
     }
   }
-  fmt::print("fits = ns/step below the period (1 kHz: 1 ms, 10 kHz: 100 us), with the share of "
-             "the period Step takes; the rest of the loop (plant, sensors, recording) is "
-             "loop_benchmark's\n");
+  fmt::print(
+      "fits = ns/step below the period (1 kHz: 1 ms, 10 kHz: 100 us), with the share of "
+      "the period Step takes; the rest of the loop (plant, sensors, recording) is "
+      "loop_benchmark's\n");
   return 0;
 }

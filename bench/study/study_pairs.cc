@@ -67,11 +67,11 @@ void CheckStudyPairs(const Study& study, const std::vector<Condition>& points,
         for (const auto& [which, j] : {std::pair<const char*, int>{"on", on}, {"off", off}}) {
           const std::vector<std::string>& names = channels_of(j);
           if (std::find(names.begin(), names.end(), p.channel) == names.end()) {
-            throw ConfigError(fmt::format(
-                "{}: pairs[{}].channel = '{}' is not recorded by the {} run {} "
-                "(record.channels of its scenario); recorded: {}",
-                study.Where(fmt::format("pairs[{}].channel", i)), i, p.channel, which,
-                runs[j].folder, fmt::join(names, ", ")));
+            throw ConfigError(
+                fmt::format("{}: pairs[{}].channel = '{}' is not recorded by the {} run {} "
+                            "(record.channels of its scenario); recorded: {}",
+                            study.Where(fmt::format("pairs[{}].channel", i)), i, p.channel, which,
+                            runs[j].folder, fmt::join(names, ", ")));
           }
         }
         const std::string on_grid = GridText(runs[on].scenario);
@@ -108,8 +108,7 @@ std::vector<std::pair<std::string, std::string>> ComputeStudyPairs(
         const std::string where = fmt::format("{}/{}/pairs[{}]", study.name, r.folder, i);
         if (!r.error.empty()) continue;  // Its own failure is reported.
         if (off < 0 || !(*runs)[off].error.empty()) {
-          r.notes.push_back(fmt::format("{}: n/a, the off run ({}) was not made", p.name,
-                                        p.off));
+          r.notes.push_back(fmt::format("{}: n/a, the off run ({}) was not made", p.name, p.off));
           failures.emplace_back(where, fmt::format("{} needs the off run of case '{}', which "
                                                    "was not made",
                                                    p.name, p.off));

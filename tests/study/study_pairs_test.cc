@@ -76,7 +76,8 @@ type = "lti"
 [model.params]
 num = [22.0]
 den = [1.0, 4.0, 0.0]
-)" + extra + R"(
+)" + extra +
+         R"(
 [controller]
 type = "pid"
 period = 1e-3
@@ -153,70 +154,74 @@ TEST_CASE("study pairs: strict parsing with file:line", "[study][metrics][pairs]
     CHECK(rows.MetricLabel(1) == "RMS u");
     // A label given in metric_labels for a pair's row is refused: it belongs in [[pairs]].
     const std::string e = ErrorOf([&] {
-      ParseStudy("name = \"p\"\nlayout = \"metrics\"\nmetrics = [\"plant.noise_u_rms\"]\n"
-                 "metric_labels = [\"noise\"]\n" +
-                     std::string(kCasesAndControllers) + PairEntry(kGoodPair),
-                 file);
+      ParseStudy(
+          "name = \"p\"\nlayout = \"metrics\"\nmetrics = [\"plant.noise_u_rms\"]\n"
+          "metric_labels = [\"noise\"]\n" +
+              std::string(kCasesAndControllers) + PairEntry(kGoodPair),
+          file);
     });
     CHECK_THAT(e, Catch::Contains(file + ":4:") && Catch::Contains("metrics[0]") &&
                       Catch::Contains("[[pairs]]"));
   }
   SECTION("the keys: required, names, statistic, channel, case labels") {
-    CHECK_THAT(ErrorOf([&] { parse(PairEntry("name = \"plant.x\"\non = \"noisy\"\noff = \"clean\"\n")); }),
-               Catch::Contains("missing required key 'pairs[0].channel'"));
-    CHECK_THAT(ErrorOf([&] {
-                 parse(PairEntry(std::string(kGoodPair) + "statistic = \"mean\"\n"));
-               }),
-               Catch::Contains(file + ":" + std::to_string(pair_line + 4) + ":") &&
-                   Catch::Contains("rms") && Catch::Contains("peak_abs") &&
-                   Catch::Contains("tv"));
-    CHECK_THAT(ErrorOf([&] {
-                 parse(PairEntry(std::string(kGoodPair) + "colour = \"red\"\n"));
-               }),
+    CHECK_THAT(
+        ErrorOf([&] { parse(PairEntry("name = \"plant.x\"\non = \"noisy\"\noff = \"clean\"\n")); }),
+        Catch::Contains("missing required key 'pairs[0].channel'"));
+    CHECK_THAT(
+        ErrorOf([&] { parse(PairEntry(std::string(kGoodPair) + "statistic = \"mean\"\n")); }),
+        Catch::Contains(file + ":" + std::to_string(pair_line + 4) + ":") &&
+            Catch::Contains("rms") && Catch::Contains("peak_abs") && Catch::Contains("tv"));
+    CHECK_THAT(ErrorOf([&] { parse(PairEntry(std::string(kGoodPair) + "colour = \"red\"\n")); }),
                Catch::Contains(file + ":" + std::to_string(pair_line + 4) + ":") &&
                    Catch::Contains("unknown key 'pairs[0].colour'"));
     CHECK_THAT(ErrorOf([&] {
-                 parse(PairEntry("name = \"noise\"\nchannel = \"u/plant/input\"\non = \"noisy\"\n"
-                                 "off = \"clean\"\n"));
+                 parse(
+                     PairEntry("name = \"noise\"\nchannel = \"u/plant/input\"\non = \"noisy\"\n"
+                               "off = \"clean\"\n"));
                }),
                Catch::Contains(file + ":" + std::to_string(pair_line) + ":") &&
                    Catch::Contains("pairs[0].name = 'noise'") &&
                    Catch::Contains("<element>.<metric>"));
     // A run's own metric name would collide with its summary.json.
-    CHECK_THAT(ErrorOf([&] {
-                 parse(PairEntry("name = \"plant.u_rms\"\nchannel = \"u/plant/input\"\non = "
-                                 "\"noisy\"\noff = \"clean\"\n"));
-               }),
-               Catch::Contains("pairs[0].name = 'plant.u_rms'") &&
-                   Catch::Contains("plant.noise_u_rms"));
+    CHECK_THAT(
+        ErrorOf([&] {
+          parse(
+              PairEntry("name = \"plant.u_rms\"\nchannel = \"u/plant/input\"\non = "
+                        "\"noisy\"\noff = \"clean\"\n"));
+        }),
+        Catch::Contains("pairs[0].name = 'plant.u_rms'") && Catch::Contains("plant.noise_u_rms"));
     CHECK_THAT(ErrorOf([&] { parse(PairEntry(kGoodPair) + PairEntry(kGoodPair)); }),
                Catch::Contains(file + ":" + std::to_string(pair_line + 5) + ":") &&
                    Catch::Contains("appears twice"));
     CHECK_THAT(ErrorOf([&] {
-                 parse(PairEntry("name = \"plant.d\"\nchannel = \"plant/input\"\non = "
-                                 "\"noisy\"\noff = \"clean\"\n"));
+                 parse(
+                     PairEntry("name = \"plant.d\"\nchannel = \"plant/input\"\non = "
+                               "\"noisy\"\noff = \"clean\"\n"));
                }),
                Catch::Contains(file + ":" + std::to_string(pair_line + 1) + ":") &&
                    Catch::Contains("<role>/<element>/<quantity>"));
     CHECK_THAT(ErrorOf([&] {
-                 parse(PairEntry("name = \"plant.d\"\nchannel = \"u/plant/input\"\non = "
-                                 "\"noise\"\noff = \"clean\"\n"));
+                 parse(
+                     PairEntry("name = \"plant.d\"\nchannel = \"u/plant/input\"\non = "
+                               "\"noise\"\noff = \"clean\"\n"));
                }),
                Catch::Contains(file + ":" + std::to_string(pair_line + 2) + ":") &&
                    Catch::Contains("pairs[0].on = 'noise'") && Catch::Contains("noisy, clean"));
     CHECK_THAT(ErrorOf([&] {
-                 parse(PairEntry("name = \"plant.d\"\nchannel = \"u/plant/input\"\non = "
-                                 "\"clean\"\noff = \"clean\"\n"));
+                 parse(
+                     PairEntry("name = \"plant.d\"\nchannel = \"u/plant/input\"\non = "
+                               "\"clean\"\noff = \"clean\"\n"));
                }),
                Catch::Contains(file + ":" + std::to_string(pair_line + 3) + ":") &&
                    Catch::Contains("same case"));
   }
   SECTION("pairs are a metrics-layout key") {
     const std::string e = ErrorOf([&] {
-      ParseStudy("name = \"p\"\nscenario = \"clean.toml\"\nreference = \"r/plant/output\"\n"
-                 "[[controllers]]\nlabel = \"pd\"\ntune = \"scenario\"\n" +
-                     PairEntry(kGoodPair),
-                 file);
+      ParseStudy(
+          "name = \"p\"\nscenario = \"clean.toml\"\nreference = \"r/plant/output\"\n"
+          "[[controllers]]\nlabel = \"pd\"\ntune = \"scenario\"\n" +
+              PairEntry(kGoodPair),
+          file);
     });
     CHECK_THAT(e, Catch::Contains("unknown key 'pairs'"));
   }
@@ -457,8 +462,7 @@ TEST_CASE("study pairs: plot_off draws the off runs dashed in the controller's c
   dir.Write("clean.toml", MotorScenario(""));
   const std::string file = (dir.path / "s.toml").string();
   const std::string header = "name = \"p\"\nlayout = \"metrics\"\nmetrics = [\"plant.u_rms\"]\n";
-  const std::string text = header +
-                           std::string(kCasesAndControllers) +
+  const std::string text = header + std::string(kCasesAndControllers) +
                            "[[controllers]]\nlabel = \"weak\"\ntune = \"scenario\"\n" +
                            PairEntry(kGoodPair);
   // Runs with synthetic records: condition 0 (noisy), 1 (clean); controller k's u = c + k.
@@ -507,9 +511,11 @@ TEST_CASE("study pairs: plot_off draws the off runs dashed in the controller's c
   }
   SECTION("plot_off without [[pairs]] is an error at its line") {
     const std::string e = ErrorOf([&] {
-      ParseStudy("name = \"p\"\nlayout = \"metrics\"\nmetrics = [\"plant.u_rms\"]\nplot_off = "
-                 "true\n" + std::string(kCasesAndControllers),
-                 file);
+      ParseStudy(
+          "name = \"p\"\nlayout = \"metrics\"\nmetrics = [\"plant.u_rms\"]\nplot_off = "
+          "true\n" +
+              std::string(kCasesAndControllers),
+          file);
     });
     CHECK_THAT(e, Catch::Contains(file + ":4:") && Catch::Contains("plot_off"));
   }
