@@ -451,6 +451,11 @@ off = "clean"
   CHECK_THAT(Slurp((out / "study.toml").string()),
              Catch::Contains("metrics = [ \"plant.u_rms\", \"plant.noise_u_rms\", "
                              "\"plant.rms_error\" ]"));
+  // ... and reads back as a study with the same pairs.
+  const Study again = LoadStudy((out / "study.toml").string());
+  REQUIRE(again.pairs.size() == 4);
+  CHECK(again.pairs[2].statistic == "peak_abs");
+  CHECK(again.pairs[2].scale == 1000);
   CHECK(fs::exists(out / "plots" / "noisy__1__u_plant_input.png"));
   CHECK(fs::exists(out / "plots" / "clean__0.5__u_plant_input.svg"));
 }
