@@ -145,8 +145,8 @@ TEST_CASE("haptic_arm ch1: the Table 9 PD leaves the steady-state error N(theta)
 }
 
 TEST_CASE(
-    "haptic_arm ch1: the Table 10 MRPID holds the target within N(theta)/k_H, its DC "
-    "gain k_H; unstable at 1 kHz",
+    "haptic_arm ch1: the Table 10 MRPID holds the target within N(theta)/k_H (DC gain k_H) and "
+    "is unstable at 1 kHz",
     "[haptic_arm][ch1]") {
   const double k_h = 7;
   SECTION("10 kHz, as shipped: rest balance with the DC gain k_H = 7") {
