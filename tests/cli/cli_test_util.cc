@@ -178,6 +178,11 @@ std::string ShippedScenario(const std::string& name) {
 }
 
 std::string ShortDuration(const Scenario& s, double target) {
+  // A wavelet filter bank (mrpid, wavenet_pid) must be shorter than the run: 1 s covers db2 at
+  // level 3 up to a controller period of 0.04 s.
+  if (s.controller.type == "mrpid" || s.controller.type == "wavenet_pid") {
+    target = std::max(target, std::min(1.0, s.duration));
+  }
   const double n = std::max(1.0, std::round(target / s.physics.step));
   return fmt::format("{:.17g}", n * s.physics.step);
 }

@@ -42,6 +42,9 @@ std::vector<fs::path> ShippedScenarios() {
 std::string ShortDuration(const Scenario& s, double target) {
   const double h = s.physics.step;
   double d = std::max({target, 2 * s.record.period, s.controller.period});
+  // A wavelet filter bank (mrpid, wavenet_pid) must be shorter than the run: 1 s covers db2 at
+  // level 3 up to a controller period of 0.04 s.
+  if (s.controller.type == "mrpid" || s.controller.type == "wavenet_pid") d = std::max(d, 1.0);
   d = std::min(d, s.duration);
   const double n = std::max(1.0, std::round(d / h));
   return fmt::format("{:.17g}", n * h);
