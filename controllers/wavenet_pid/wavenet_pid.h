@@ -48,7 +48,7 @@ struct WavenetPidParams {
   double rate_c = 0.2;             ///< mu_C.
   double rate_d = 0.2;             ///< mu_D.
   double rate_gains = 0.05;        ///< mu_K.
-  std::string gain_error = "tracking";  ///< Error of eq. (75): tracking (r - y) | identification.
+  std::string gain_error = "identification";  ///< Error of eq. (75): identification | tracking (r - y).
   double feedback_input = 1;       ///< v(k) of eq. (42), constant (not defined by the chapter).
   /// Past outputs the IIR feedback of eq. (42) reads: model (yhat, the chapter's eq. 41, a
   /// parallel / output-error model) | measured (y, a series-parallel / equation-error model).
@@ -87,9 +87,9 @@ struct WavenetPidParams {
     a->Visit("rate_c", &rate_c, "-", "LMS rate mu_C, >= 0", NonNegative());
     a->Visit("rate_d", &rate_d, "-", "LMS rate mu_D, >= 0", NonNegative());
     a->Visit("rate_gains", &rate_gains, "-", "gain rate mu_K of eq. (75), >= 0", NonNegative());
-    a->VisitEnum("gain_error", &gain_error, {"tracking", "identification"},
-                 "error e of eq. (75): tracking = r - y (the autotuning the chapter cites), "
-                 "identification = y - yhat (the chapter's text)");
+    a->VisitEnum("gain_error", &gain_error, {"identification", "tracking"},
+                 "error of eq. (75): identification = y - yhat (the chapter's text; reproduces "
+                 "its Table 14 gains), tracking = r - y (the autotuning the chapter cites)");
     a->Visit("feedback_input", &feedback_input, "-",
              "v of eq. (42), the constant multiplying the IIR feedback", Range(-1e6, 1e6));
     a->VisitEnum("model_feedback", &model_feedback, {"model", "measured"},

@@ -117,9 +117,21 @@ TEST_CASE("wavenet_pid: the first steps' updates equal a hand computation of eqs
     CHECK(n.c[m] == Approx(0.1 - mu * (-en * z[m] * u0)).epsilon(1e-13));  // (62)
   }
   CHECK(n.d == std::vector<double>{0.1, 0.1});  // (61): yhat(0) = yhat(-1) = 0
-  // Gains, eq. (75) with the tracking error: K_i += mu_K e(1) Gamma E_i(0).
+  // Gains, eq. (75) as printed (the default, the identification error):
+  // K_i += mu_K e_n(1) Gamma E_i(0).
   for (int i = 0; i < 4; ++i) {
-    CHECK(n.gain[i] == Approx(k0[i] + mu_k * (r1 - y1) * gamma * e0_bands[i]).epsilon(1e-13));
+    CHECK(n.gain[i] == Approx(k0[i] + mu_k * en * gamma * e0_bands[i]).epsilon(1e-13));
+  }
+  // With the tracking error instead: K_i += mu_K e(1) Gamma E_i(0).
+  {
+    Driver t = MakeWavenet("gain_error = \"tracking\"\n");
+    t.Step(y0, r0);
+    t.Step(y1, r1);
+    const WavenetPid::Learner& nt = AsWavenet(t).learner(0);
+    for (int i = 0; i < 4; ++i) {
+      CHECK(nt.gain[i] ==
+            Approx(k0[i] + mu_k * (r1 - y1) * gamma * e0_bands[i]).epsilon(1e-13));
+    }
   }
 
   // k = 2: the feedback coefficients learn from yhat(1): d_1 += mu e_n(2) yhat(1) v.

@@ -181,8 +181,9 @@ TEST_CASE("planar robot MRPID: at rest under gravity k_H e = G(q) (no integral a
 }
 
 TEST_CASE("planar robot noisy case: the potentiometer noise fills +-angle_noise_bound", "[scara]") {
-  const Scenario s = LoadScenario(
-      kSource + "bench/studies/ch1_planar_robot/planar_robot_noisy.toml", {"duration=2.0"});
+  // The study's noisy case: the PID scenario with the case's set.
+  const Scenario s = LoadScenario(kSource + "bench/scenarios/planar_robot_pid.toml",
+                                  {"model.params.angle_noise_bound=0.005", "duration=2.0"});
   const double bound = ParamsFromTable<ScaraParams>(s.model.params).angle_noise_bound;
   REQUIRE(bound == 0.005);
   const RunResult run = RunScenario(s, "reference");

@@ -1,5 +1,5 @@
 // The DC motor of Cruz Tolentino et al. (2012), Sec. 3.1 (bench/scenarios/dc_motor_pid.toml,
-// dc_motor_mrpid.toml, dc_motor_pid_noise_free.toml; the study bench/studies/ch1_dc_motor.toml):
+// dc_motor_mrpid.toml; the study bench/studies/ch1_dc_motor.toml):
 //  - the twins differ only where their headers say (the study pairs them run by run);
 //  - type 1: both loops reach a step with zero steady-state error without integral action (the
 //    plant integrates), and a constant input load leaves e = -w/K_P (PID) = -w/K_H (MRPID):
@@ -69,12 +69,9 @@ toml::table EffectiveWithout(const std::string& file, const std::vector<std::str
   return t;
 }
 
-TEST_CASE("DC motor: the noise-free and MRPID twins differ from the PID scenario only as stated",
+TEST_CASE("DC motor: the MRPID twin differs from the PID scenario only by its controller",
           "[studies][dc_motor]") {
   const std::vector<std::string> labels = {"name", "description", "tags"};
-  CHECK(
-      TomlToString(EffectiveWithout("dc_motor_pid_noise_free.toml", {}, labels)) ==
-      TomlToString(EffectiveWithout("dc_motor_pid.toml", {"model.params.noise_bound=0"}, labels)));
   std::vector<std::string> and_controller = labels;
   and_controller.push_back("controller");
   CHECK(TomlToString(EffectiveWithout("dc_motor_mrpid.toml", {}, and_controller)) ==
@@ -157,8 +154,8 @@ TEST_CASE("DC motor: the PID command is K_P e + K_D (e(k) - e(k-1))/T, no deriva
     worst = std::max(worst, std::abs(u[k] - (kp * e[k] + kd * (e[k] - e[k - 1]) / period)));
     peak = std::max(peak, std::abs(u[k]));
   }
-  // The filter n = 1e12 leaves a_d = 5e-10 of the previous derivative term: under 1e-6 V on
-  // commands of up to ~180 V. A filter of any practical N (10-100) would be off by volts.
+  // n = inf: no filter, the plain backward difference (round-off only, on commands of up to
+  // ~180 V). A filter of any practical N (10-100) would be off by volts.
   CHECK(peak > 100);
   CHECK(worst < 1e-6);
 }
@@ -247,7 +244,7 @@ TEST_CASE("DC motor: under noise the PID command is far rougher than the MRPID's
           "[studies][dc_motor]") {
   // Each scenario with and without its noise: same seed, reference and controller.
   const RunResult pid = Run("dc_motor_pid.toml");
-  const RunResult pid_clean = Run("dc_motor_pid_noise_free.toml");
+  const RunResult pid_clean = Run("dc_motor_pid.toml", {"model.params.noise_bound=0"});
   const RunResult mrpid = Run("dc_motor_mrpid.toml");
   const RunResult mrpid_clean = Run("dc_motor_mrpid.toml", {"model.params.noise_bound=0"});
   auto noise_only = [](const RunResult& on, const RunResult& off) {
