@@ -18,6 +18,7 @@
 
 #include "bench/core/error.h"
 #include "bench/study/study.h"
+#include "tests/study/study_test_util.h"
 #include "bench/study/study_steps.h"
 
 namespace lb {
@@ -27,41 +28,6 @@ namespace fs = std::filesystem;
 const std::string kSource = LB_SOURCE_DIR;
 const std::string kPidStep = kSource + "/bench/scenarios/mass_spring_pid_step.toml";
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name) {
-    path = fs::temp_directory_path() / ("lb_study_layout_" + std::to_string(getpid()) + "_" + name);
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string Write(const std::string& name, const std::string& text) const {
-    const std::string p = (path / name).string();
-    std::ofstream(p) << text;
-    return p;
-  }
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 /// A metrics study over the shipped mass-spring PID step with two controllers.
 std::string MetricsHeader() {

@@ -21,6 +21,7 @@
 #include "bench/core/error.h"
 #include "bench/record/recorder.h"
 #include "bench/study/study.h"
+#include "tests/study/study_test_util.h"
 #include "bench/study/study_steps.h"
 
 namespace lb {
@@ -28,41 +29,6 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name) {
-    path = fs::temp_directory_path() / ("lb_study_pairs_" + std::to_string(getpid()) + "_" + name);
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string Write(const std::string& name, const std::string& text) const {
-    const std::string p = (path / name).string();
-    std::ofstream(p) << text;
-    return p;
-  }
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 /// The DC motor G(s) = 22/(s(s + 4)) of Cruz Tolentino et al. (2012) under a PD position
 /// loop, a unit step at 0.1 s; `extra` is added to [model.params] (e.g. the noise).

@@ -19,6 +19,7 @@
 
 #include "bench/core/error.h"
 #include "bench/study/study.h"
+#include "tests/study/study_test_util.h"
 #include "bench/study/study_steps.h"
 
 namespace lb {
@@ -27,41 +28,6 @@ namespace {
 namespace fs = std::filesystem;
 const std::string kSource = LB_SOURCE_DIR;
 const std::string kPidStep = kSource + "/bench/scenarios/mass_spring_pid_step.toml";
-
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name) {
-    path = fs::temp_directory_path() / ("lb_study_sweep_" + std::to_string(getpid()) + "_" + name);
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string Write(const std::string& name, const std::string& text) const {
-    const std::string p = (path / name).string();
-    std::ofstream(p) << text;
-    return p;
-  }
-};
-
-std::string Slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 double SummaryMetric(const fs::path& run, const std::string& name) {
   const nlohmann::json j = nlohmann::json::parse(Slurp(run / "summary.json"));

@@ -3,6 +3,7 @@
 // the recorded CSV, independence of --jobs), and the full shipped Table 5 grid (label long).
 
 #include "bench/study/study.h"
+#include "tests/study/study_test_util.h"
 
 #include <algorithm>
 #include <unistd.h>
@@ -33,31 +34,6 @@ constexpr double kRadToDeg = 180 / std::numbers::pi;
 constexpr double kCountDeg = 360.0 / 10000;  // one count of the 10,000-count load encoder
 
 /// A fresh directory under the system temp dir, removed at the end.
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name) {
-    path = fs::temp_directory_path() / ("lb_study_test_" + std::to_string(getpid()) + "_" + name);
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string Write(const std::string& name, const std::string& text) const {
-    const std::string p = (path / name).string();
-    std::ofstream(p) << text;
-    return p;
-  }
-};
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 std::vector<std::vector<std::string>> ReadTable(const std::string& path) {
   std::vector<std::vector<std::string>> rows;
   std::ifstream in(path);
@@ -72,16 +48,6 @@ std::vector<std::vector<std::string>> ReadTable(const std::string& path) {
 }
 
 /// The message of the ConfigError `f` throws ("" if none).
-template <class F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 /// A minimal valid study text (the base scenario by absolute path).
 std::string Header() {
   return "name = \"t\"\nscenario = \"" + kBase + "\"\nreference = \"r/load/angle\"\n";
