@@ -84,15 +84,24 @@ std::vector<std::vector<Scenario>> LoadGrid(const Study& study,
       try {
         out[c].push_back(LoadScenario(p.scenario, ov));
       } catch (const ConfigError& e) {
-        const std::string where = p.case_index >= 0 && p.overrides.empty()
-                                      ? study.Where(fmt::format("cases[{}]", p.case_index))
-                                      : study.Where("axes");
-        throw ConfigError(fmt::format("{}: {} {} ({}{}): {}", where,
+        // Point at what most likely holds the bad key: the axes, the case's `set`, the case.
+        const std::string where =
+            !p.overrides.empty() ? study.Where("axes")
+            : !p.case_overrides.empty()
+                ? study.Where(fmt::format("cases[{}].set", p.case_index))
+                : study.Where(p.case_index >= 0 ? fmt::format("cases[{}]", p.case_index)
+                                                : std::string("scenario"));
+        std::vector<std::string> shown;
+        if (!study.controllers[k].set.empty()) {
+          shown.push_back("controller '" + study.controllers[k].label + "'");
+        }
+        shown.insert(shown.end(), p.case_overrides.begin(), p.case_overrides.end());
+        shown.insert(shown.end(), p.overrides.begin(), p.overrides.end());
+        throw ConfigError(fmt::format("{}: {} {}{}: {}", where,
                                       p.overrides.empty() ? "case" : "axes: condition", p.id,
-                                      study.controllers[k].set.empty()
-                                          ? std::string()
-                                          : "controller '" + study.controllers[k].label + "', ",
-                                      fmt::join(p.overrides, ", "), e.what()));
+                                      shown.empty() ? std::string()
+                                                    : " (" + fmt::format("{}", fmt::join(shown, ", ")) + ")",
+                                      e.what()));
       }
       if (study.layout == "step") CheckStep(study, out[c].back(), "condition " + p.id);
     }
@@ -315,8 +324,8 @@ StudyResult RunStudy(const StudyOptions& opt) {
     const StudyController& c = study.controllers[k];
     if (c.tune == "scenario") {
       tuned[k].ok = true;
-      tuned[k].summary = fmt::format("the case scenario's own [controller] ({} on {})",
-                                     bases[k].controller.type, nominal);
+      tuned[k].summary = fmt::format("`{}` every {:g} s (on {})", bases[k].controller.type,
+                                     bases[k].controller.period, nominal);
       tuned[k].json = {{"tune", "scenario"}, {"set", c.set}};
       continue;
     }

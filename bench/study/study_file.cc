@@ -28,6 +28,13 @@ std::string ResolveStudyPath(const std::string& base_dir, const std::string& p) 
   return (fs::path(base_dir) / p).lexically_normal().string();
 }
 
+/// An override syntax error of a study `set` entry without the command-line flag's name
+/// (ApplyOverride words them for --set).
+static std::string WithoutFlag(std::string message) {
+  if (message.rfind("--set ", 0) == 0) message.erase(0, 6);
+  return message;
+}
+
 std::string LastPart(const std::string& normalized) {
   const size_t dot = normalized.rfind('.');
   return dot == std::string::npos ? normalized : normalized.substr(dot + 1);
@@ -97,7 +104,9 @@ double ReductionPercent(double baseline, double value) {
   if (!std::isfinite(baseline) || !std::isfinite(value) || baseline == 0) {
     return std::numeric_limits<double>::quiet_NaN();
   }
-  return 100 * (baseline - value) / baseline;
+  // Of the magnitudes: a signed metric (a final error of either sign) reads as how much
+  // smaller it is; for a non-negative metric this is 100 (baseline - value) / baseline.
+  return 100 * (std::abs(baseline) - std::abs(value)) / std::abs(baseline);
 }
 
 std::string Study::MetricLabel(size_t i) const {
@@ -389,7 +398,7 @@ void Study::ValidateSweep() const {
         ApplyOverride(&scratch, c.set[k]);
       } catch (const ConfigError& e) {
         throw KeyError(fmt::format("cases[{}].set", i),
-                       fmt::format("case '{}': set[{}]: {}", c.label, k, e.what()));
+                       fmt::format("case '{}': set[{}]: {}", c.label, k, WithoutFlag(e.what())));
       }
     }
   }
@@ -449,7 +458,7 @@ void Study::Validate() const {
           ApplyOverride(&scratch, cases[i].set[k]);
         } catch (const ConfigError& e) {
           throw KeyError(fmt::format("cases[{}].set", i),
-                         fmt::format("case '{}': set[{}]: {}", cases[i].label, k, e.what()));
+                         fmt::format("case '{}': set[{}]: {}", cases[i].label, k, WithoutFlag(e.what())));
         }
       }
     }

@@ -190,8 +190,8 @@ std::string StudyMetricsTableMd(const Study& study, const std::vector<Condition>
       points.size(), nc);
   md += base == SIZE_MAX
             ? std::string(".\n\n")
-            : fmt::format(", each after the first with its % reduction against {} = 100 ({} - "
-                          "controller) / {} (positive: lower than {}).\n\n",
+            : fmt::format(", each after the first with its % reduction against {} = 100 (|{}| - "
+                          "|controller|) / |{}| (positive: smaller in magnitude than {}).\n\n",
                           study.baseline, study.baseline, study.baseline, study.baseline);
   const std::vector<std::string> titles = ShownTitles(study);
   for (size_t c = 0; c < points.size(); ++c) {

@@ -115,7 +115,11 @@ std::string HowObtained(const StudyController& c) {
   if (c.tune == "given") {
     how = fmt::format("given: `{}`", c.controller);
   } else if (c.tune == "scenario") {
-    how = "the case scenario's own [controller]";
+    // A `set` entry may replace the block or its parameters: then it is not the scenario's own.
+    bool replaced = false;
+    for (const std::string& o : c.set) replaced |= o.rfind("controller", 0) == 0;
+    how = replaced ? "the case scenario's [controller] as its `set` entries make it"
+                   : "the case scenario's own [controller]";
   } else {
     how = fmt::format("`tune {}`", c.tune);
     const TunerSetting* on = nullptr;

@@ -24,10 +24,11 @@ void MrpidParams::Validate() const {
     throw KeyError(
         "gains",
         fmt::format(
-            "controller 'mrpid': gains has {} values; expected level + 1 = "
-            "{} (order A{}, D{}, ..., D1) for every loop, or {} per loop, "
-            "loop after loop",
-            gains.size(), per_loop, level, level, per_loop));
+            "controller 'mrpid': gains has {} values, not a multiple of level + 1 = {}: "
+            "give {} values (order A{}, D{}, ..., D1) for every loop, or {} per loop, loop "
+            "after loop ({} for two loops, {} for three)",
+            gains.size(), per_loop, per_loop, level, level, per_loop, 2 * per_loop,
+            3 * per_loop));
   }
 }
 

@@ -93,7 +93,8 @@ void WavenetPidParams::Validate() const {
     if (!(initial_dilations[i] >= dilation_floor)) {
       throw KeyError("initial_dilations",
                      fmt::format("controller 'wavenet_pid': initial_dilations[{}] = {} s is "
-                                 "below dilation_floor = {} s; a dilation must be > 0",
+                                 "below dilation_floor = {} s; allowed: dilations >= dilation_floor (a "
+                                 "dilation must be > 0; the floor keeps tau finite)",
                                  i, initial_dilations[i], dilation_floor));
     }
   }
@@ -105,9 +106,11 @@ void WavenetPidParams::Validate() const {
   if (initial_gains.empty() || initial_gains.size() % per_loop != 0) {
     throw KeyError("initial_gains",
                    fmt::format("controller 'wavenet_pid': initial_gains has {} values; "
-                               "expected level + 1 = {} (order A{}, D{}, ..., D1) for every "
-                               "loop, or {} per loop, loop after loop",
-                               initial_gains.size(), per_loop, level, level, per_loop));
+                               "not a multiple of level + 1 = {}: give {} values (order A{}, "
+                               "D{}, ..., D1) for every loop, or {} per loop, loop after loop "
+                               "({} for two loops, {} for three)",
+                               initial_gains.size(), per_loop, per_loop, level, level, per_loop,
+                               2 * per_loop, 3 * per_loop));
   }
   CheckList(initial_gains, initial_gains.size(), "initial_gains", "");
 }

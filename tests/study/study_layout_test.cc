@@ -183,6 +183,9 @@ TEST_CASE("study: % reduction = 100 (baseline - value) / baseline", "[study][met
   CHECK(ReductionPercent(10, 7) == Approx(30));
   CHECK(ReductionPercent(10, 12) == Approx(-20));
   CHECK(ReductionPercent(-4, -2) == Approx(50));  // relative to the baseline's own value
+  // Of the magnitudes: a signed error that changes sign and shrinks is reduced, not > 100 %.
+  CHECK(ReductionPercent(-0.09, 0.0009) == Approx(99));
+  CHECK(ReductionPercent(-2, 3) == Approx(-50));
   CHECK(ReductionPercent(2.5, 0) == Approx(100));
   CHECK(std::isnan(ReductionPercent(0, 1)));
   CHECK(std::isnan(ReductionPercent(kNaN, 1)));
