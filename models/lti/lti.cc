@@ -71,6 +71,26 @@ void ZohIntegrals(const StateSpace& ss, double t, Eigen::MatrixXd* phi, Eigen::V
   *gamma = e.topRightCorner(n, 1);
 }
 
+/// A unit label goes into summary.json, plot axis labels and table.md cells: printable ASCII
+/// (the plots' glyphs), no whitespace, commas (CSV tables), double quotes or '|' (Markdown).
+void CheckUnitLabel(const char* key, const std::string& unit) {
+  if (unit.empty()) {
+    throw ConfigError(fmt::format("{} is empty: give a unit label such as \"V\" or \"rad\", or "
+                                  "\"-\" for none",
+                                  key));
+  }
+  for (const char c : unit) {
+    const auto b = static_cast<unsigned char>(c);
+    if (b < 0x21 || b > 0x7e || c == ',' || c == '"' || c == '|') {
+      throw ConfigError(fmt::format(
+          "{} = \"{}\" is not a valid unit label: allowed are printable ASCII characters "
+          "without whitespace, commas, double quotes or '|' (e.g. \"V\", \"rad\", \"m/s^2\", "
+          "\"N*m\"; \"-\" for none)",
+          key, unit));
+    }
+  }
+}
+
 }  // namespace
 
 void LtiParams::ResolveForm(TomlReader* a) {
@@ -101,6 +121,8 @@ void LtiParams::Validate() const {
   CheckFinite("noise_std", noise_std);
   CheckFinite("noise_bound", noise_bound);
   CheckFinite("initial_output", initial_output);
+  CheckUnitLabel("input_unit", input_unit);
+  CheckUnitLabel("output_unit", output_unit);
   if (delay < 0) throw ConfigError(fmt::format("delay = {:g} s must be >= 0", delay));
   if (noise_std < 0) throw ConfigError(fmt::format("noise_std = {:g} must be >= 0", noise_std));
   if (noise_bound < 0) {
@@ -290,18 +312,18 @@ LtiModel::LtiModel(const LtiParams& params, double h, uint64_t seed)
     }
   }
 
-  commands_.Add({"u/plant/input", "-", -std::numeric_limits<double>::infinity(),
+  commands_.Add({"u/plant/input", params_.input_unit, -std::numeric_limits<double>::infinity(),
                  std::numeric_limits<double>::infinity(), "plant input u (before the dead time)"});
-  disturbances_.Add({"w/plant/input", "-", -std::numeric_limits<double>::infinity(),
+  disturbances_.Add({"w/plant/input", params_.input_unit, -std::numeric_limits<double>::infinity(),
                      std::numeric_limits<double>::infinity(),
                      "load disturbance added to the plant input after the dead time"});
-  disturbances_.Add({"w/plant/output", "-", -std::numeric_limits<double>::infinity(),
+  disturbances_.Add({"w/plant/output", params_.output_unit, -std::numeric_limits<double>::infinity(),
                      std::numeric_limits<double>::infinity(),
                      "disturbance added to the plant output"});
-  measurements_.Add({"y/plant/output", "-", -std::numeric_limits<double>::infinity(),
+  measurements_.Add({"y/plant/output", params_.output_unit, -std::numeric_limits<double>::infinity(),
                      std::numeric_limits<double>::infinity(),
                      "measured plant output (true output + white noise of noise_std and noise_bound)"});
-  truth_.Add({"x/plant/output", "-", -std::numeric_limits<double>::infinity(),
+  truth_.Add({"x/plant/output", params_.output_unit, -std::numeric_limits<double>::infinity(),
               std::numeric_limits<double>::infinity(), "true plant output, noise-free"});
   for (int i = 0; i < n; ++i) {
     truth_.Add(

@@ -41,6 +41,13 @@ struct LtiParams {
   double noise_std = 0.0;             ///< Output unit, std of white measurement noise.
   double noise_bound = 0.0;           ///< Output unit, half-width of uniform white noise.
   double initial_output = 0.0;        ///< Output unit, y(0) at equilibrium (0 = at rest).
+  /// Unit label of the input u (u/plant/input, w/plant/input), e.g. "V"; "-" = none. A label
+  /// only (the model computes in whatever unit num/den/gain imply): printable ASCII, no
+  /// whitespace, commas, double quotes or '|'.
+  std::string input_unit = "-";
+  /// Unit label of the output y (y/plant/output, x/plant/output, w/plant/output) and of
+  /// noise_std, noise_bound, initial_output, e.g. "rad"; "-" = none. Same rules as input_unit.
+  std::string output_unit = "-";
 
   template <class A>
   void Serialize(A* a) {
@@ -59,19 +66,26 @@ struct LtiParams {
     a->Visit("delay", &delay, "s",
              "input dead time; fractional multiples of the step are exact (split ZOH)",
              NonNegative());
-    a->Visit("noise_std", &noise_std, "-", "std of white noise added to y/plant/output",
+    a->Visit("noise_std", &noise_std, "output unit", "std of white noise added to y/plant/output",
              NonNegative());
-    a->Visit("noise_bound", &noise_bound, "-",
+    a->Visit("noise_bound", &noise_bound, "output unit",
              "half-width b of white noise uniform on [-b, b] added to y/plant/output (adds to "
              "noise_std's Gaussian noise)",
              NonNegative());
-    a->Visit("initial_output", &initial_output, "-",
+    a->Visit("initial_output", &initial_output, "output unit",
              "output at t = 0; nonzero starts at the equilibrium giving it (input held at "
              "initial_output/G(0), or zero input if D(0) = 0); needs N(0) != 0");
+    a->Visit("input_unit", &input_unit, "-",
+             "unit label of u/plant/input and w/plant/input, e.g. \"V\" (\"-\" = none; printable "
+             "ASCII without whitespace, commas, double quotes or '|')");
+    a->Visit("output_unit", &output_unit, "-",
+             "unit label of y/plant/output, x/plant/output, w/plant/output and of noise_std, "
+             "noise_bound, initial_output, e.g. \"rad\" (same rules as input_unit)");
     if constexpr (std::is_same_v<A, TomlReader>) ResolveForm(a);
   }
 
-  /// Checks finiteness, den leading coefficient, properness, root lists and initial_output.
+  /// Checks finiteness, den leading coefficient, properness, root lists, initial_output and
+  /// the unit labels.
   /// Throws ConfigError naming the parameter.
   void Validate() const;
 

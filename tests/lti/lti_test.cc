@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <algorithm>
+#include <toml++/toml.h>
 #include <functional>
 #include <limits>
 #include <random>
@@ -436,7 +437,8 @@ TEST_CASE("registry entry: describe, expand, make, channels", "[lti]") {
   for (const ParamRow& r : e.describe()) keys.push_back(r.key);
   CHECK(keys == std::vector<std::string>{"num", "den", "zeros", "poles", "complex_zeros",
                                          "complex_poles", "gain", "delay", "noise_std",
-                                         "noise_bound", "initial_output"});
+                                         "noise_bound", "initial_output", "input_unit",
+                                         "output_unit"});
   const toml::table expanded = e.expand(nullptr, "model.params", "test.toml");
   REQUIRE(expanded["den"].as_array());
   CHECK(expanded["den"].as_array()->size() == 5);
@@ -455,9 +457,84 @@ TEST_CASE("registry entry: describe, expand, make, channels", "[lti]") {
   CHECK(m->truth()[0].name == "x/plant/output");
   CHECK(m->truth()[4].name == "x/plant/state4");
   CHECK(m->EngineDescription().find("order 4") != std::string::npos);
+  // Without unit labels every channel is "-", as before the labels existed.
+  CHECK(m->commands()[0].unit == "-");
+  CHECK(m->disturbances()[0].unit == "-");
+  CHECK(m->disturbances()[1].unit == "-");
+  CHECK(m->measurements()[0].unit == "-");
+  for (int i = 0; i < m->truth().size(); ++i) CHECK(m->truth()[i].unit == "-");
+  CHECK(expanded["input_unit"].value<std::string>() == "-");
+  CHECK(expanded["output_unit"].value<std::string>() == "-");
 
   build.engine = "bullet";
   CHECK_THROWS_WITH(MakeModel(e, expanded, build), Catch::Matchers::Contains("reference"));
+}
+
+TEST_CASE("input_unit labels the input channels, output_unit the output channels", "[lti]") {
+  LtiParams p = Tf({22.0}, {1.0, 4.0, 0.0});
+  p.input_unit = std::string("V");  // (std::string: GCC 12 -Wrestrict false positive)
+  p.output_unit = "rad";
+  const LtiModel m(p, 0.001, 1);
+  REQUIRE(m.commands().size() == 1);
+  CHECK(m.commands()[0].name == "u/plant/input");
+  CHECK(m.commands()[0].unit == "V");
+  REQUIRE(m.disturbances().size() == 2);
+  CHECK(m.disturbances()[0].name == "w/plant/input");
+  CHECK(m.disturbances()[0].unit == "V");
+  CHECK(m.disturbances()[1].name == "w/plant/output");
+  CHECK(m.disturbances()[1].unit == "rad");
+  CHECK(m.measurements()[0].name == "y/plant/output");
+  CHECK(m.measurements()[0].unit == "rad");
+  REQUIRE(m.truth().size() == 3);
+  CHECK(m.truth()[0].name == "x/plant/output");
+  CHECK(m.truth()[0].unit == "rad");
+  // The realisation's states are not physical quantities: no label.
+  CHECK(m.truth()[1].unit == "-");
+  CHECK(m.truth()[2].unit == "-");
+}
+
+TEST_CASE("unit labels: empty, whitespace, commas, quotes, '|', non-ASCII are errors naming the key",
+          "[lti]") {
+  for (const std::string bad : {"", "N m", "rad\t", "V,A", "\"V\"", "a|b", "\xc2\xb5m"}) {
+    INFO("label \"" << bad << "\"");
+    LtiParams in;
+    in.input_unit = bad;
+    CHECK_THROWS_WITH(in.Validate(), Catch::Contains("input_unit"));
+    LtiParams out;
+    out.output_unit = bad;
+    CHECK_THROWS_WITH(out.Validate(), Catch::Contains("output_unit"));
+  }
+  LtiParams ok;
+  ok.input_unit = "N*m";
+  ok.output_unit = "m/s^2";
+  CHECK_NOTHROW(ok.Validate());
+  // Read from a scenario table: the error names the file and the key.
+  const toml::table t = toml::parse(std::string_view("output_unit = \"r a d\"\n"),
+                                    std::string_view("plant.toml"));
+  const ModelEntry e = LtiModelEntry();
+  CHECK_THROWS_WITH(e.expand(&t, "model.params", "plant.toml"),
+                    Catch::Contains("output_unit") && Catch::Contains("plant.toml"));
+}
+
+TEST_CASE("the shipped DC-motor scenarios label the input V and the output rad", "[lti]") {
+  const ModelEntry e = LtiModelEntry();
+  for (const char* name : {"dc_motor_pid.toml", "dc_motor_mrpid.toml", "dc_motor_wavenet.toml"}) {
+    INFO(name);
+    const std::string file = std::string(LB_SOURCE_DIR) + "/bench/scenarios/" + name;
+    const toml::table scenario = toml::parse_file(file);
+    REQUIRE(scenario["model"]["type"].value<std::string>() == "lti");
+    const toml::table* params = scenario["model"]["params"].as_table();
+    REQUIRE(params != nullptr);
+    ModelBuild build;
+    build.engine = "reference";
+    build.step = 0.001;
+    const std::unique_ptr<Model> m = MakeModel(e, e.expand(params, "model.params", file), build);
+    CHECK(m->commands()[0].unit == "V");
+    CHECK(m->disturbances()[0].unit == "V");
+    CHECK(m->disturbances()[1].unit == "rad");
+    CHECK(m->measurements()[0].unit == "rad");
+    CHECK(m->truth()[0].unit == "rad");
+  }
 }
 
 }  // namespace
