@@ -75,9 +75,10 @@ void ZohIntegrals(const StateSpace& ss, double t, Eigen::MatrixXd* phi, Eigen::V
 /// (the plots' glyphs), no whitespace, commas (CSV tables), double quotes or '|' (Markdown).
 void CheckUnitLabel(const char* key, const std::string& unit) {
   if (unit.empty()) {
-    throw ConfigError(fmt::format("{} is empty: give a unit label such as \"V\" or \"rad\", or "
-                                  "\"-\" for none",
-                                  key));
+    throw ConfigError(
+        fmt::format("{} is empty: give a unit label such as \"V\" or \"rad\", or "
+                    "\"-\" for none",
+                    key));
   }
   for (const char c : unit) {
     const auto b = static_cast<unsigned char>(c);
@@ -317,12 +318,13 @@ LtiModel::LtiModel(const LtiParams& params, double h, uint64_t seed)
   disturbances_.Add({"w/plant/input", params_.input_unit, -std::numeric_limits<double>::infinity(),
                      std::numeric_limits<double>::infinity(),
                      "load disturbance added to the plant input after the dead time"});
-  disturbances_.Add({"w/plant/output", params_.output_unit, -std::numeric_limits<double>::infinity(),
-                     std::numeric_limits<double>::infinity(),
-                     "disturbance added to the plant output"});
-  measurements_.Add({"y/plant/output", params_.output_unit, -std::numeric_limits<double>::infinity(),
-                     std::numeric_limits<double>::infinity(),
-                     "measured plant output (true output + white noise of noise_std and noise_bound)"});
+  disturbances_.Add(
+      {"w/plant/output", params_.output_unit, -std::numeric_limits<double>::infinity(),
+       std::numeric_limits<double>::infinity(), "disturbance added to the plant output"});
+  measurements_.Add(
+      {"y/plant/output", params_.output_unit, -std::numeric_limits<double>::infinity(),
+       std::numeric_limits<double>::infinity(),
+       "measured plant output (true output + white noise of noise_std and noise_bound)"});
   truth_.Add({"x/plant/output", params_.output_unit, -std::numeric_limits<double>::infinity(),
               std::numeric_limits<double>::infinity(), "true plant output, noise-free"});
   for (int i = 0; i < n; ++i) {

@@ -493,8 +493,9 @@ TEST_CASE("input_unit labels the input channels, output_unit the output channels
   CHECK(m.truth()[2].unit == "-");
 }
 
-TEST_CASE("unit labels: empty, whitespace, commas, quotes, '|', non-ASCII are errors naming the key",
-          "[lti]") {
+TEST_CASE(
+    "unit labels: empty, whitespace, commas, quotes, '|', non-ASCII are errors naming the key",
+    "[lti]") {
   for (const std::string bad : {"", "N m", "rad\t", "V,A", "\"V\"", "a|b", "\xc2\xb5m"}) {
     INFO("label \"" << bad << "\"");
     LtiParams in;
@@ -509,8 +510,8 @@ TEST_CASE("unit labels: empty, whitespace, commas, quotes, '|', non-ASCII are er
   ok.output_unit = "m/s^2";
   CHECK_NOTHROW(ok.Validate());
   // Read from a scenario table: the error names the file and the key.
-  const toml::table t = toml::parse(std::string_view("output_unit = \"r a d\"\n"),
-                                    std::string_view("plant.toml"));
+  const toml::table t =
+      toml::parse(std::string_view("output_unit = \"r a d\"\n"), std::string_view("plant.toml"));
   const ModelEntry e = LtiModelEntry();
   CHECK_THROWS_WITH(e.expand(&t, "model.params", "plant.toml"),
                     Catch::Contains("output_unit") && Catch::Contains("plant.toml"));
