@@ -281,7 +281,7 @@ void TracePanel::DrawTraces(Canvas* canvas, const PixelRect& rect, double t_from
       if (end <= begin + (t_from < t0 ? 0 : 1)) continue;
       points_.clear();
       int column = INT32_MIN;
-      float first_y = 0, min_y = 0, max_y = 0, last_y = 0, col_x = 0;
+      float first_y = 0, min_y = 0, max_y = 0, last_y = 0, col_x = 0, last_x = 0;
       size_t min_i = 0, max_i = 0;
       bool single = true;
       // Appends a point unless it repeats the previous one.
@@ -292,8 +292,11 @@ void TracePanel::DrawTraces(Canvas* canvas, const PixelRect& rect, double t_from
       };
       const auto flush = [&] {
         if (column == INT32_MIN) return;
-        // One sample: its own position; several: first, extremes in order, last, at the
-        // column's x (the envelope of a dense trace).
+        // One sample: its own position; several: first, extremes in order at the first
+        // sample's x (the envelope of a dense trace), then the last at its own x. The last
+        // keeps its x so that a constant run within one column still spans it: drawn frame by
+        // frame (DrawTraces over a short (t_from, t_to]), a flat reference falls into one
+        // column per call, and collapsed to one point it would never be drawn.
         if (single) {
           push(col_x, first_y);
         } else {
@@ -305,7 +308,7 @@ void TracePanel::DrawTraces(Canvas* canvas, const PixelRect& rect, double t_from
             push(col_x, max_y);
             push(col_x, min_y);
           }
-          push(col_x, last_y);
+          push(last_x, last_y);
         }
         column = INT32_MIN;
       };
@@ -329,12 +332,13 @@ void TracePanel::DrawTraces(Canvas* canvas, const PixelRect& rect, double t_from
         if (c != column) {
           flush();
           column = c;
-          col_x = fx;
+          col_x = last_x = fx;
           first_y = min_y = max_y = last_y = fy;
           min_i = max_i = i;
           single = true;
         } else {
           single = false;
+          last_x = fx;
           last_y = fy;
           if (fy < min_y) {
             min_y = fy;

@@ -11,7 +11,7 @@ if(NOT TARGET lb_renders)
 endif()
 lb_add_test(renders_test
   SOURCES options_test.cc scene_test.cc video_test.cc run_test.cc xy_plot_test.cc
-          signal_groups_test.cc frame_visuals_test.cc planes_traces_test.cc
+          signal_groups_test.cc frame_visuals_test.cc planes_traces_test.cc trace_panel_test.cc
   LIBS lb_renders lb_models lb_run)
 
 # In a sanitizer build (LB_SANITIZE): the overlay's font lookup alone, with LeakSanitizer on
