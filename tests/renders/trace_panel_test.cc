@@ -42,8 +42,7 @@ Recording StepReference() {
 double TraceInk(const Image &img, const Image &background) {
   double ink = 0;
   for (int y = 0; y < img.height; ++y) {
-    for (int x = 0; x < img.width; ++x)
-      ink += background.Pixel(x, y)[0] - img.Pixel(x, y)[0];
+    for (int x = 0; x < img.width; ++x) ink += background.Pixel(x, y)[0] - img.Pixel(x, y)[0];
   }
   return ink / 255;
 }
@@ -62,18 +61,15 @@ int InkedColumns(const Image &img, int y0, int y1) {
   return n;
 }
 
-TEST_CASE("A flat reference drawn frame by frame is a dashed line like the one "
-          "drawn at once",
+TEST_CASE("A flat reference drawn frame by frame is a dashed line like the one drawn at once",
           "[renders][overlay][gl]") {
   auto gl = test::GlOrSkip();
-  if (!gl)
-    return;
+  if (!gl) return;
   const Recording rec = StepReference();
-  const SignalGroup group{
-      "joint1_angle",
-      "joint1 angle",
-      "rad",
-      {GroupTrace{0, -1, "reference", TraceRole::kReference}}};
+  const SignalGroup group{"joint1_angle",
+                          "joint1 angle",
+                          "rad",
+                          {GroupTrace{0, -1, "reference", TraceRole::kReference}}};
   const TracePanel panel({PanelSource{&rec, ""}}, {group}, 20.0);
   const PixelRect rect{0, 0, kWidth, kHeight};
   const FontSizes fonts = FontSizesFor(kHeight);
@@ -116,8 +112,7 @@ TEST_CASE("A flat reference drawn frame by frame is a dashed line like the one "
 
   const double whole_ink = TraceInk(whole, background);
   const double pieces_ink = TraceInk(pieces, background);
-  INFO("trace ink (px): at once " << whole_ink << ", frame by frame "
-                                  << pieces_ink);
+  INFO("trace ink (px): at once " << whole_ink << ", frame by frame " << pieces_ink);
   REQUIRE(whole_ink > 50);
   // The flat part after the step is ~2.8 s of 20 s of the axis: ~60 columns,
   // dashes 7 px on, 4.9 px off. Frame by frame it must hold as much ink as at
@@ -136,18 +131,15 @@ TEST_CASE("A flat reference drawn frame by frame is a dashed line like the one "
     }
   }
   bottom = top + 1;
-  while (top > 0 && InkedColumns(whole, top - 1, top) > best / 2)
-    --top;
-  while (bottom < kHeight && InkedColumns(whole, bottom, bottom + 1) > best / 2)
-    ++bottom;
+  while (top > 0 && InkedColumns(whole, top - 1, top) > best / 2) --top;
+  while (bottom < kHeight && InkedColumns(whole, bottom, bottom + 1) > best / 2) ++bottom;
   const int whole_columns = InkedColumns(whole, top, bottom);
   const int pieces_columns = InkedColumns(pieces, top, bottom);
-  INFO("flat part rows [" << top << ", " << bottom << "): columns at once "
-                          << whole_columns << ", frame by frame "
-                          << pieces_columns);
+  INFO("flat part rows [" << top << ", " << bottom << "): columns at once " << whole_columns
+                          << ", frame by frame " << pieces_columns);
   CHECK(whole_columns >= 25);
   CHECK(pieces_columns >= 0.8 * whole_columns);
 }
 
-} // namespace
-} // namespace lb
+}  // namespace
+}  // namespace lb
