@@ -30,7 +30,8 @@ Rgba PaletteColor(int i) {
                                       {0.17f, 0.63f, 0.17f, 1}, {0.58f, 0.40f, 0.74f, 1},
                                       {0.55f, 0.34f, 0.29f, 1}, {0.89f, 0.47f, 0.76f, 1},
                                       {0.09f, 0.75f, 0.81f, 1}, {0.74f, 0.74f, 0.13f, 1}};
-  return kPalette[i % 8];
+  static_assert(sizeof(kPalette) / sizeof(kPalette[0]) == kPaletteColors);
+  return kPalette[((i % kPaletteColors) + kPaletteColors) % kPaletteColors];
 }
 
 Rgba TraceColor(TraceRole role, int index) {

@@ -219,7 +219,124 @@ std::vector<GroupTrace> RoleTraces(const std::vector<Parsed>& parsed, const Reco
   return out;
 }
 
+// Trailing digits removed ("weight3" -> "weight", "c0" -> "c"); the name itself if nothing
+// would be left.
+std::string WithoutIndex(const std::string& quantity) {
+  size_t end = quantity.size();
+  while (end > 0 && std::isdigit(static_cast<unsigned char>(quantity[end - 1]))) --end;
+  return end == 0 ? quantity : quantity.substr(0, end);
+}
+
+// The part before the last '_' of the index-free name ("gain_a3" -> "gain"), "" without one.
+std::string Prefix(const std::string& quantity) {
+  const std::string stem = WithoutIndex(quantity);
+  const size_t cut = stem.rfind('_');
+  return cut == std::string::npos || cut == 0 ? "" : stem.substr(0, cut);
+}
+
+// The family before one-letter families merge: the prefix if shared, else the stem.
+std::string FamilyStem(const std::string& quantity, const std::vector<std::string>& quantities) {
+  const std::string prefix = Prefix(quantity);
+  if (!prefix.empty()) {
+    const auto shared = std::count_if(quantities.begin(), quantities.end(),
+                                      [&](const std::string& q) { return Prefix(q) == prefix; });
+    if (shared >= 2) return prefix;
+  }
+  return WithoutIndex(quantity);
+}
+
+// Controller-owned channels c/E/Q in groups of one element, unit and family (see PlotGroups),
+// at most kPaletteColors traces each, labelled by quantity ("weight3") or, a quantity alone, by
+// channel name.
+std::vector<SignalGroup> ControllerGroups(const Recording& rec, const UnitMap& units,
+                                          const std::vector<GroupTrace>& traces) {
+  struct Member {
+    GroupTrace trace;
+    ChannelName name;
+    std::string unit;
+  };
+  std::vector<Member> members;
+  std::vector<std::string> elements;
+  for (const GroupTrace& t : traces) {
+    Member m{t, SplitChannelName(rec.channels[t.column].name), ChannelUnit(rec, t.column, units)};
+    if (std::find(elements.begin(), elements.end(), m.name.element) == elements.end()) {
+      elements.push_back(m.name.element);
+    }
+    members.push_back(std::move(m));
+  }
+  // Families in the order of their first channel.
+  struct Family {
+    std::string element, unit, name;
+    std::vector<GroupTrace> traces;
+  };
+  std::vector<Family> families;
+  for (const Member& m : members) {
+    std::vector<std::string> peers;  // quantities of the same element and unit
+    for (const Member& other : members) {
+      if (other.name.element == m.name.element && other.unit == m.unit) {
+        peers.push_back(other.name.quantity);
+      }
+    }
+    const std::string family = ControllerFamily(m.name.quantity, peers);
+    auto it = std::find_if(families.begin(), families.end(), [&](const Family& f) {
+      return f.element == m.name.element && f.unit == m.unit && f.name == family;
+    });
+    if (it == families.end()) {
+      families.push_back(Family{m.name.element, m.unit, family, {}});
+      it = families.end() - 1;
+    }
+    GroupTrace t = m.trace;
+    t.label = m.name.quantity;
+    it->traces.push_back(t);
+  }
+  std::vector<SignalGroup> out;
+  for (Family& f : families) {
+    const std::string base = elements.size() > 1 ? f.element + "_" + f.name : f.name;
+    // "gain", "identification error"; letter families "c, d".
+    bool letters = f.name.size() % 2 == 1;
+    for (size_t i = 0; i < f.name.size() && letters; ++i) {
+      letters = (i % 2 == 1) == (f.name[i] == '_');
+    }
+    std::string words = f.name;
+    if (letters) {
+      words.clear();
+      for (size_t i = 0; i < f.name.size(); i += 2) words += (i ? ", " : "") + f.name.substr(i, 1);
+    }
+    std::replace(words.begin(), words.end(), '_', ' ');
+    const std::string title = "controller " + (elements.size() > 1 ? f.element + " " : "") + words;
+    if (f.traces.size() == 1) f.traces[0].label = rec.channels[f.traces[0].column].name;
+    const size_t parts = (f.traces.size() + kPaletteColors - 1) / kPaletteColors;
+    for (size_t p = 0; p < parts; ++p) {
+      SignalGroup g;
+      g.id = SafeId("controller_" + base) + (p == 0 ? "" : fmt::format("_{}", p + 1));
+      g.title = parts == 1 ? title : fmt::format("{} ({} of {})", title, p + 1, parts);
+      g.unit = f.unit;
+      const auto from = f.traces.begin() + static_cast<long>(p * kPaletteColors);
+      const auto to =
+          f.traces.begin() + static_cast<long>(std::min(f.traces.size(), (p + 1) * kPaletteColors));
+      g.traces.assign(from, to);
+      out.push_back(std::move(g));
+    }
+  }
+  return out;
+}
+
 }  // namespace
+
+std::string ControllerFamily(const std::string& quantity,
+                             const std::vector<std::string>& quantities) {
+  const std::string stem = FamilyStem(quantity, quantities);
+  if (stem.size() != 1) return stem;
+  // Indexed one-letter quantities (c0, c1, d1, d2): one family of all such letters.
+  std::string letters;
+  for (const std::string& q : quantities) {
+    const std::string s = FamilyStem(q, quantities);
+    if (s.size() == 1 && s != q && letters.find(s) == std::string::npos) {
+      letters += (letters.empty() ? "" : "_") + s;
+    }
+  }
+  return letters.empty() || stem == quantity ? stem : letters;
+}
 
 std::string SignalGroup::AxisLabel() const {
   // A group of one channel is labelled by the channel's name.
@@ -268,9 +385,10 @@ std::vector<SignalGroup> PlotGroups(const Recording& rec, const UnitMap& units) 
   out.insert(out.end(), states.begin(), states.end());
   AddByUnit(rec, units, "disturbances", "disturbances",
             RoleTraces(parsed, rec, "w", TraceRole::kOther), &out);
-  // Controller-owned channels (role c: adapted gains, identification errors, ...), by unit.
-  AddByUnit(rec, units, "controller", "controller internals",
-            RoleTraces(parsed, rec, "c", TraceRole::kOther), &out);
+  // Controller-owned channels (role c: adapted gains, identification errors, ...), by family.
+  const std::vector<SignalGroup> internals =
+      ControllerGroups(rec, units, RoleTraces(parsed, rec, "c", TraceRole::kOther));
+  out.insert(out.end(), internals.begin(), internals.end());
   MakeIdsUnique(&out);
   return out;
 }
@@ -341,7 +459,8 @@ std::vector<SignalGroup> OverlayGroups(const Recording& rec, const UnitMap& unit
   }
   AddByUnit(rec, units, "commands", "commands", commands, &out);
   AddByUnit(rec, units, "disturbances", "disturbances", disturbances, &out);
-  AddByUnit(rec, units, "controller", "controller internals", internals, &out);
+  const std::vector<SignalGroup> families = ControllerGroups(rec, units, internals);
+  out.insert(out.end(), families.begin(), families.end());
   ShortenCommandLabels(rec, &out);
   return out;
 }

@@ -15,6 +15,10 @@ namespace lb {
 /// Recording read back from CSV does not carry.
 using UnitMap = std::map<std::string, std::string>;
 
+/// Distinct colours of the series palette (PaletteColor in overlay.h; index i and i + 8 share
+/// one). A group of controller-owned channels holds at most this many traces.
+inline constexpr int kPaletteColors = 8;
+
 /// The role of a trace within its group (drives colour and line style).
 enum class TraceRole { kReference, kMeasured, kTrue, kCommand, kError, kOther };
 
@@ -57,16 +61,28 @@ double TraceValue(const Recording& rec, const GroupTrace& trace, size_t i);
 ///   actuator's effort, a tool point, a transfer function's states), per element and unit
 ///   ("E_Q", or "E" for several quantities such as a point's x, y, z);
 /// - disturbances w/* ("disturbances", per unit);
-/// - controller internals c/* ("controller", per unit).
+/// - controller internals c/*, one group per family (ControllerFamily) of one element and
+///   unit: "controller_gain" (c/E/gain_a3, gain_d3, ...), "controller_weight" (weight1..5),
+///   "controller_c_d" (c0, c1, d1, d2), or a quantity alone ("controller_jacobian");
+///   "controller_<element>_<family>" when several elements own channels; a family of more
+///   than kPaletteColors channels is split ("_2", ...), so no colour repeats in a plot.
 /// Every recorded channel is in exactly one group (errors aside); ids are unique.
 std::vector<SignalGroup> PlotGroups(const Recording& rec, const UnitMap& units = {});
+
+/// The family of controller-owned quantity `quantity` among `quantities` (the quantities of
+/// the same element and unit): its trailing digits removed ("weight3" -> "weight"), then the
+/// part before the last '_' if at least two quantities share it ("gain_a3", "gain_d1" ->
+/// "gain"; "identification_error" alone stays itself); one-letter families (indexed
+/// coefficients such as c0, c1 and d1, d2) form one family named by their letters ("c_d").
+std::string ControllerFamily(const std::string& quantity,
+                             const std::vector<std::string>& quantities);
 
 /// Groups of the live trace panel. With `signals` empty: the measured-quantity groups of
 /// PlotGroups (reference, measured, true), up to `max_groups` - 1 (without any, the groups of
 /// true channels), then the commands of the first unit with their command-source references
 /// ("<quantity> commands", labelled by element). Otherwise the named channels, grouped by
 /// element and quantity across r/y/x (r/joint1/angle with x/joint1/angle), commands and
-/// disturbances by unit. Throws ConfigError naming `key` and the recorded channels for an
+/// disturbances by unit, controller internals by family as in PlotGroups. Throws ConfigError naming `key` and the recorded channels for an
 /// unknown name.
 std::vector<SignalGroup> OverlayGroups(const Recording& rec, const UnitMap& units,
                                        const std::vector<std::string>& signals, int max_groups = 4,

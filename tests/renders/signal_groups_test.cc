@@ -3,6 +3,8 @@
 // (y/E/Q with x/E/Q and its reference), then the commands, each with the reference it is the
 // open-loop output of; never a command source as a group of its own.
 
+#include <fmt/format.h>
+
 #include <catch2/catch.hpp>
 #include <algorithm>
 #include <filesystem>
@@ -226,6 +228,102 @@ TEST_CASE("The quarter car's panel: body acceleration and suspension travel firs
   const Recording passive = QuarterCarChannels(false);
   CHECK(Ids(OverlayGroups(passive, {}, {})) ==
         Strings{"body_acceleration", "suspension_position", "tyre_deflection", "body_velocity"});
+}
+
+// A recording of controller-owned channels c/<element>/<quantity> with their units.
+Recording InternalsOf(const std::vector<std::pair<std::string, std::string>>& names) {
+  Recording rec;
+  for (const auto& [name, unit] : names) rec.channels.push_back(Channel{name, unit});
+  rec.time = {0.0, 1.0};
+  rec.columns.assign(rec.channels.size(), std::vector<double>{0.0, 1.0});
+  return rec;
+}
+
+// The groups of role c, in order.
+std::vector<SignalGroup> ControllerPlots(const Recording& rec) {
+  std::vector<SignalGroup> out;
+  for (const SignalGroup& g : PlotGroups(rec)) {
+    if (g.id.starts_with("controller")) out.push_back(g);
+  }
+  return out;
+}
+
+TEST_CASE("Controller families: digits and a shared band suffix removed, letters together",
+          "[renders][signals][internals]") {
+  const Strings peers = {"gain_a3", "gain_d3", "gain_d2", "gain_d1", "identification_error",
+                         "model_output", "jacobian", "weight1", "weight2", "c0", "c1", "d1",
+                         "d2"};
+  CHECK(ControllerFamily("gain_a3", peers) == "gain");
+  CHECK(ControllerFamily("gain_d1", peers) == "gain");
+  CHECK(ControllerFamily("weight2", peers) == "weight");
+  CHECK(ControllerFamily("identification_error", peers) == "identification_error");
+  CHECK(ControllerFamily("model_output", peers) == "model_output");
+  CHECK(ControllerFamily("jacobian", peers) == "jacobian");
+  CHECK(ControllerFamily("c0", peers) == "c_d");
+  CHECK(ControllerFamily("d2", peers) == "c_d");
+  // A prefix only one quantity has is no family; one letter alone keeps its name.
+  CHECK(ControllerFamily("gain_a3", {"gain_a3", "weight1"}) == "gain_a");
+  CHECK(ControllerFamily("c0", {"c0", "c1", "weight1"}) == "c");
+  CHECK(ControllerFamily("k", {"k", "c0"}) == "k");
+}
+
+TEST_CASE("The wavenet PID's internals: one plot per family, distinct colours, short labels",
+          "[renders][signals][internals]") {
+  const Recording rec = ChannelsOf(ShippedScenario("dc_motor_wavenet"));
+  const std::vector<SignalGroup> plots = ControllerPlots(rec);
+  CHECK(Ids(plots) == Strings{"controller_gain", "controller_identification_error",
+                              "controller_model_output", "controller_jacobian",
+                              "controller_weight", "controller_dilation",
+                              "controller_translation", "controller_c_d"});
+  REQUIRE(plots.size() == 8);
+  CHECK(Labels(plots[0]) == Strings{"gain_a3", "gain_d3", "gain_d2", "gain_d1"});
+  CHECK(plots[0].title == "controller gain");
+  CHECK(plots[0].AxisLabel() == "controller gain (-/-)");
+  CHECK(Labels(plots[1]) == Strings{"c/plant/identification_error"});
+  CHECK(plots[1].AxisLabel() == "c/plant/identification_error (-)");
+  CHECK(Labels(plots[4]) == Strings{"weight1", "weight2", "weight3", "weight4", "weight5"});
+  CHECK(plots[5].unit == "s");
+  CHECK(Labels(plots[7]) == Strings{"c0", "c1", "d1", "d2"});
+  CHECK(plots[7].title == "controller c, d");
+  size_t internals = 0;
+  for (const Channel& c : rec.channels) internals += c.name.starts_with("c/");
+  size_t drawn = 0;
+  for (const SignalGroup& g : plots) {
+    INFO(g.id);
+    drawn += g.traces.size();
+    // Every trace of a plot has its own palette colour (TraceColor of kOther by position).
+    CHECK(g.traces.size() <= static_cast<size_t>(kPaletteColors));
+    for (const GroupTrace& t : g.traces) CHECK(t.role == TraceRole::kOther);
+    // One unit per plot.
+    for (const GroupTrace& t : g.traces) CHECK(rec.channels[t.column].unit == g.unit);
+  }
+  CHECK(internals == 26);
+  CHECK(drawn == internals);
+}
+
+TEST_CASE("A controller family larger than the palette is split; several loops are named",
+          "[renders][signals][internals]") {
+  std::vector<std::pair<std::string, std::string>> names;
+  for (const char* element : {"joint1", "joint2"}) {
+    for (int i = 1; i <= 10; ++i) {
+      names.push_back({fmt::format("c/{}/weight{}", element, i), "-"});
+    }
+    names.push_back({fmt::format("c/{}/jacobian", element), "-/-"});
+  }
+  const Recording rec = InternalsOf(names);
+  const std::vector<SignalGroup> plots = ControllerPlots(rec);
+  CHECK(Ids(plots) == Strings{"controller_joint1_weight", "controller_joint1_weight_2",
+                              "controller_joint1_jacobian", "controller_joint2_weight",
+                              "controller_joint2_weight_2", "controller_joint2_jacobian"});
+  REQUIRE(plots.size() == 6);
+  CHECK(plots[0].traces.size() == static_cast<size_t>(kPaletteColors));
+  CHECK(plots[1].traces.size() == 10 - static_cast<size_t>(kPaletteColors));
+  CHECK(plots[0].title == "controller joint1 weight (1 of 2)");
+  CHECK(Labels(plots[1]) == Strings{"weight9", "weight10"});
+  // render.signals naming internals: the same families.
+  const std::vector<SignalGroup> overlay =
+      OverlayGroups(rec, {}, {"c/joint1/weight1", "c/joint1/weight2", "c/joint1/jacobian"});
+  CHECK(Ids(overlay) == Strings{"controller_weight", "controller_jacobian"});
 }
 
 TEST_CASE("Signal groups of every shipped scenario: outputs first, then commands",
