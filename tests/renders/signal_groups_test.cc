@@ -233,7 +233,12 @@ TEST_CASE("The quarter car's panel: body acceleration and suspension travel firs
 // A recording of controller-owned channels c/<element>/<quantity> with their units.
 Recording InternalsOf(const std::vector<std::pair<std::string, std::string>>& names) {
   Recording rec;
-  for (const auto& [name, unit] : names) rec.channels.push_back(Channel{name, unit});
+  for (const auto& [name, unit] : names) {
+    Channel c;
+    c.name = name;
+    c.unit = unit;
+    rec.channels.push_back(c);
+  }
   rec.time = {0.0, 1.0};
   rec.columns.assign(rec.channels.size(), std::vector<double>{0.0, 1.0});
   return rec;
@@ -278,9 +283,9 @@ TEST_CASE("The wavenet PID's internals: one plot per family, distinct colours, s
   REQUIRE(plots.size() == 8);
   CHECK(Labels(plots[0]) == Strings{"gain_a3", "gain_d3", "gain_d2", "gain_d1"});
   CHECK(plots[0].title == "controller gain");
-  CHECK(plots[0].AxisLabel() == "controller gain (-/-)");
+  CHECK(plots[0].AxisLabel() == "controller gain (V/rad)");
   CHECK(Labels(plots[1]) == Strings{"c/plant/identification_error"});
-  CHECK(plots[1].AxisLabel() == "c/plant/identification_error (-)");
+  CHECK(plots[1].AxisLabel() == "c/plant/identification_error (rad)");
   CHECK(Labels(plots[4]) == Strings{"weight1", "weight2", "weight3", "weight4", "weight5"});
   CHECK(plots[5].unit == "s");
   CHECK(Labels(plots[7]) == Strings{"c0", "c1", "d1", "d2"});
@@ -301,7 +306,7 @@ TEST_CASE("The wavenet PID's internals: one plot per family, distinct colours, s
   CHECK(drawn == internals);
 }
 
-TEST_CASE("A controller family larger than the palette is split; several loops are named",
+TEST_CASE("A controller family larger than the palette is split, and several loops are named",
           "[renders][signals][internals]") {
   std::vector<std::pair<std::string, std::string>> names;
   for (const char* element : {"joint1", "joint2"}) {

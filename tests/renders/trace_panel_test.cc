@@ -26,7 +26,10 @@ constexpr int kWidth = 480, kHeight = 360;
 // 0.1 px per 5 ms frame.
 Recording StepReference() {
   Recording rec;
-  rec.channels = {Channel{"r/joint1/angle", "rad"}};
+  Channel reference;
+  reference.name = "r/joint1/angle";
+  reference.unit = "rad";
+  rec.channels = {reference};
   rec.columns.resize(1);
   for (int i = 0; i <= 3000; ++i) {
     const double t = 1e-3 * i;
