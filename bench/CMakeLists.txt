@@ -15,6 +15,11 @@ add_library(lb_run STATIC record/recorder.cc run/runner.cc run/evaluate.cc run/p
 target_link_libraries(lb_run PUBLIC lb_scenario lb_report nlohmann_json::nlohmann_json
                                     Threads::Threads)
 
+# Golden trajectories: stored references and the regression check (`loopbench bless|check`).
+add_library(lb_golden STATIC run/golden.cc)
+target_link_libraries(lb_golden PUBLIC lb_run lb_renders)
+target_compile_definitions(lb_golden PRIVATE LB_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
+
 # NCTF design steps: signal processing on recorded open-loop samples (no model, no engine).
 add_library(lb_nctf_design STATIC tune/nctf_signal.cc tune/nctf_nct.cc tune/nctf_stability.cc
                                   tune/nctf_design.cc)
@@ -41,8 +46,8 @@ target_link_libraries(lb_study PUBLIC lb_tune lb_renders)
 # The CLI: argument parsing and dispatch (main.cc), one file per command (app/commands.h).
 add_executable(loopbench app/main.cc app/list_command.cc app/describe_command.cc
                          app/run_command.cc app/render_command.cc app/sweep_command.cc
-                         app/tune_command.cc)
-target_link_libraries(loopbench PRIVATE lb_run lb_tune lb_study CLI11::CLI11)
+                         app/tune_command.cc app/check_command.cc)
+target_link_libraries(loopbench PRIVATE lb_run lb_golden lb_tune lb_study CLI11::CLI11)
 set_target_properties(loopbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # Where the binary finds its data (bench/app/list_command.cc, ScenarioDir): the installed data
@@ -60,7 +65,7 @@ target_compile_definitions(loopbench PRIVATE
 # scenarios as ../scenarios/...). Nothing else is read at run time: fonts come from fontconfig
 # (Debian's fonts-dejavu-core), ffmpeg from PATH.
 install(TARGETS loopbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY scenarios studies DESTINATION ${CMAKE_INSTALL_DATADIR}/loopbench)
+install(DIRECTORY scenarios studies references DESTINATION ${CMAKE_INSTALL_DATADIR}/loopbench)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/CMakeLists.txt)
   add_subdirectory(benchmarks)

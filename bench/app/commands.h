@@ -79,6 +79,26 @@ int TunePidCommand(const TuneArgs& args, const std::string& rule);
 /// stable design, or a verification run diverges or is not stable (bench/tune/tune_nctf.h).
 int TuneNctfCommand(const TuneArgs& args);
 
+/// `loopbench bless` and `loopbench check` arguments (README "Regression").
+struct GoldenArgs {
+  std::string target;          ///< bless: scenario TOML; check: scenario TOML or run folder.
+  std::string engine;          ///< bless: "" = the scenario's; check: "" = every stored one.
+  std::string references_dir;  ///< "" = DefaultReferenceDir(ScenarioDir()).
+  std::vector<std::string> overrides;  ///< --set key.path=value.
+  std::string out_dir = "out/check";   ///< check only: OUT/<scenario>/.
+};
+
+/// `loopbench bless`: runs the scenario (rendering off) on the engines `engine` selects and
+/// writes their references (bench/run/golden.h), printing per channel what changed against the
+/// previous reference. 0, or 2 (ConfigError) for bad input or a run that diverged.
+int BlessCommand(const GoldenArgs& args);
+
+/// `loopbench check`: runs the scenario (or reads a run folder) and compares it with the stored
+/// references: OUT/<scenario>/{regression.md, regression.json, plots/ of failing channels,
+/// <engine>/ run folders}. 1 if a channel leaves its tube or a run diverged; 2 for a missing or
+/// corrupt reference, a channel in one and not the other, different time ranges.
+int CheckCommand(const GoldenArgs& args);
+
 // Shared by the commands.
 
 /// The shipped scenario folder: $LOOPBENCH_SCENARIOS if set; else, for the binary in the build

@@ -1,4 +1,5 @@
-// The loopbench command line: list, describe, run, render, sweep, demo, study, tune pid|nctf.
+// The loopbench command line: list, describe, run, render, sweep, demo, study, tune pid|nctf,
+// bless, check.
 // This file parses the arguments and dispatches to the commands of bench/app/commands.h (study
 // straight to bench/study's RunStudy).
 // Exit codes: the one rule of bench/run/exit_codes.h (0 every verdict passed, 1 a verdict
@@ -114,6 +115,27 @@ int Main(int argc, char** argv) {
       ->take_all();
   tune_nctf->add_option("--out", tune_nctf_args.out_dir, "output directory (default out/)");
 
+  auto* bless = app.add_subcommand(
+      "bless", "run a scenario and store its trajectories as the regression references");
+  GoldenArgs bless_args;
+  bless->add_option("scenario", bless_args.target, "scenario TOML file")->required();
+  bless->add_option("--engine", bless_args.engine,
+                    "bullet | ode | reference | all (default: the scenario's)");
+  bless->add_option("--references", bless_args.references_dir,
+                    "references folder (default: bench/references, or $LOOPBENCH_REFERENCES)");
+  bless->add_option("--set", bless_args.overrides, "override a scenario key")->take_all();
+
+  auto* check = app.add_subcommand(
+      "check", "compare a run with the stored reference trajectories (exit 1 on a regression)");
+  GoldenArgs check_args;
+  check->add_option("target", check_args.target, "scenario TOML file or run folder")->required();
+  check->add_option("--engine", check_args.engine,
+                    "bullet | ode | reference | all (default: every engine with a reference)");
+  check->add_option("--references", check_args.references_dir,
+                    "references folder (default: bench/references, or $LOOPBENCH_REFERENCES)");
+  check->add_option("--set", check_args.overrides, "override a scenario key")->take_all();
+  check->add_option("--out", check_args.out_dir, "output directory (default out/check/)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -128,6 +150,8 @@ int Main(int argc, char** argv) {
   if (sweep->parsed()) return SweepCommand(sweep_args);
   if (demo->parsed()) return DemoCommand(demo_out, demo_no_render);
   if (study->parsed()) return RunStudy(study_options).exit_code;
+  if (bless->parsed()) return BlessCommand(bless_args);
+  if (check->parsed()) return CheckCommand(check_args);
   if (tune_pid->parsed()) return TunePidCommand(tune_pid_args, tune_rule);
   if (tune_nctf->parsed()) return TuneNctfCommand(tune_nctf_args);
   return kExitUsage;  // unreachable: CLI11 requires one subcommand (and one of tune's)

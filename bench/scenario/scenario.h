@@ -98,6 +98,9 @@ struct ReportSection {
   bool python_control_compat = false;
   double steady_state_window = 0.1;    ///< s, window for the steady-state error.
   double parity_tolerance = 0.02;      ///< relative tube half-size for --engine all.
+  /// Relative tube half-size (dimensionless) of `loopbench check` against the stored reference
+  /// of the same engine (README "Regression"): 0.002, csv-compare's tight tier.
+  double regression_tolerance = 0.002;
   std::vector<CheckSpec> checks;
   template <class A>
   void Serialize(A* a) {
@@ -114,6 +117,10 @@ struct ReportSection {
              "last window over which the steady-state error is averaged", Positive());
     a->Visit("parity_tolerance", &parity_tolerance, "-",
              "relative tolerance of the cross-engine tube (README: Metric definitions)", Positive());
+    a->Visit("regression_tolerance", &regression_tolerance, "-",
+             "relative tolerance of the tube of `loopbench check` against the stored reference "
+             "(README: Regression)",
+             Positive());
     a->Visit("checks", &checks, "-", "limits on metrics; a failed check exits 1");
   }
 };

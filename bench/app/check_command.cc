@@ -1,0 +1,176 @@
+// `loopbench bless` and `loopbench check`: golden trajectories (README "Regression"). bless runs
+// a scenario and stores its trajectory per engine as the reference; check runs it again (or reads
+// a finished run folder) and compares every stored channel with the csv-compare tube.
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bench/app/commands.h"
+#include "bench/core/error.h"
+#include "bench/record/recorder.h"
+#include "bench/run/evaluate.h"
+#include "bench/run/exit_codes.h"
+#include "bench/run/golden.h"
+#include "bench/run/runner.h"
+#include "bench/run/staged_output.h"
+
+namespace lb {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string ReferencesOf(const std::string& given) {
+  return given.empty() ? DefaultReferenceDir(ScenarioDir()) : given;
+}
+
+/// The scenario with rendering off: a reference and a check need the trajectory only.
+Scenario LoadForTrajectory(const std::string& path, std::vector<std::string> overrides) {
+  overrides.push_back("render.enabled=false");
+  return LoadScenario(path, overrides);
+}
+
+std::string Describe(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "-"; }
+
+}  // namespace
+
+int BlessCommand(const GoldenArgs& args) {
+  const Scenario s = LoadForTrajectory(args.target, args.overrides);
+  const std::string dir = ReferencesOf(args.references_dir);
+  const std::vector<std::string> engines = EnginesFor(s, args.engine);
+  fmt::print("{}: {}\n", s.name, s.source_file);
+  for (const std::string& e : engines) {
+    const RunResult run = RunScenario(s, e);
+    const std::vector<ChannelChange> changes = WriteReference(dir, s, run);
+    const std::string csv = ReferenceCsvPath(dir, s.name, e);
+    std::map<std::string, int> counts;
+    for (const ChannelChange& c : changes) ++counts[c.status];
+    std::vector<std::string> parts;
+    for (const auto& [status, n] : counts) parts.push_back(fmt::format("{} {}", n, status));
+    fmt::print("  {}: blessed {} ({} channels: {})\n", e, csv, changes.size(),
+               fmt::join(parts, ", "));
+    for (const ChannelChange& c : changes) {
+      if (c.status == "changed") {
+        fmt::print("    {:<32} changed: max |diff| {:.4g} at t = {} s\n", c.channel,
+                   c.max_abs_difference, Describe(c.at_time));
+      } else if (c.status != "unchanged") {
+        fmt::print("    {:<32} {}\n", c.channel, c.status);
+      }
+    }
+  }
+  fmt::print("verdicts: {} engine(s) blessed\n", engines.size());
+  return kExitOk;
+}
+
+int CheckCommand(const GoldenArgs& args) {
+  const std::string dir = ReferencesOf(args.references_dir);
+  const bool is_run_folder = fs::is_directory(args.target);
+  std::string toml_path = args.target;
+  Recording folder_recording;
+  if (is_run_folder) {
+    toml_path = args.target + "/scenario.toml";
+    const std::string csv_path = args.target + "/signals.csv";
+    if (!fs::exists(toml_path) || !fs::exists(csv_path)) {
+      throw ConfigError(args.target +
+                        ": not a run folder (needs scenario.toml and signals.csv, as "
+                        "`loopbench run` writes them) nor a scenario file");
+    }
+    if (!args.engine.empty()) {
+      throw ConfigError(args.target + ": --engine applies to a scenario file; a run folder "
+                                      "is checked on the engine it ran on");
+    }
+    folder_recording = ReadCsv(csv_path);
+  }
+  const Scenario s = LoadForTrajectory(toml_path, args.overrides);
+  std::vector<std::string> engines;
+  if (is_run_folder) {
+    engines = {s.physics.engine};
+  } else if (args.engine.empty()) {
+    engines = StoredEngines(dir, s.name);
+    if (engines.empty()) {
+      throw ConfigError(fmt::format("{}/{}/: no stored reference of scenario '{}' (run "
+                                    "`loopbench bless {}` first)",
+                                    dir, s.name, s.name, args.target));
+    }
+  } else {
+    engines = EnginesFor(s, args.engine);
+  }
+  // Read every reference first: a bad one is an input error before anything runs.
+  std::vector<std::unique_ptr<StoredReference>> refs;
+  for (const std::string& e : engines) {
+    refs.push_back(std::make_unique<StoredReference>(ReadReference(dir, s.name, e)));
+  }
+  const fs::path target = fs::weakly_canonical(fs::path(args.out_dir) / s.name);
+  if (is_run_folder) {
+    const fs::path folder = fs::weakly_canonical(args.target);
+    const fs::path rel = folder.lexically_relative(target);
+    if (!rel.empty() && rel.native().rfind("..", 0) != 0) {
+      throw ConfigError(fmt::format("{}: the run folder lies inside the output folder {} that "
+                                    "check replaces; give another --out",
+                                    args.target, target.string()));
+    }
+  }
+  StagedOutput stage(args.out_dir + "/" + s.name);
+  const std::string out = stage.dir().string();
+  fmt::print("{}: {} against {}/{}/\n", s.name, is_run_folder ? args.target : s.source_file, dir,
+             s.name);
+  std::vector<std::unique_ptr<RunResult>> runs;
+  std::vector<EngineRegression> results;
+  Verdicts verdicts;
+  for (std::size_t i = 0; i < engines.size(); ++i) {
+    auto run = std::make_unique<RunResult>();
+    if (is_run_folder) {
+      run->engine = engines[i];
+      run->recording = std::move(folder_recording);
+      // A run folder of a run that diverged ends early: its time range says so.
+      run->diverged = !run->recording.time.empty() &&
+                      run->recording.time.back() < refs[i]->recording.time.back() - 1e-9;
+      run->diverged_at = run->recording.time.empty() ? 0 : run->recording.time.back();
+    } else {
+      *run = RunScenario(s, engines[i]);
+      const Summary summary = Evaluate(s, *run);
+      WriteRunFolder(s, summary, out + "/" + engines[i]);
+    }
+    EngineRegression r = CompareWithStored(*refs[i], *run, ScenarioHash(s, engines[i]),
+                                           s.report.regression_tolerance);
+    int outside = 0;
+    std::vector<std::string> failed;
+    for (const ChannelRegression& c : r.channels) {
+      if (c.passed) continue;
+      ++outside;
+      failed.push_back(fmt::format("{} at t = {} s by {:.3g} {}", c.channel, Describe(c.at_time),
+                                   c.max_excursion, c.unit));
+    }
+    fmt::print("  {}: {} ({}/{} channels in the {:g} tube)\n", engines[i],
+               r.passed ? "pass" : "FAIL", r.channels.size() - outside, r.channels.size(),
+               s.report.regression_tolerance);
+    for (const std::string& w : r.warnings) fmt::print("    warning: {}\n", w);
+    for (const std::string& f : failed) fmt::print("    outside: {}\n", f);
+    std::string why = fmt::format("{} of {} channels outside the {:g} tube: {}", outside,
+                                  r.channels.size(), s.report.regression_tolerance,
+                                  fmt::join(failed, "; "));
+    if (r.diverged) why = fmt::format("the run diverged at t = {:g} s; ", r.diverged_at) + why;
+    verdicts.Judge(r.passed, fmt::format("{}/regression {}", s.name, engines[i]), why);
+    results.push_back(std::move(r));
+    runs.push_back(std::move(run));
+  }
+  std::vector<const RunResult*> run_ptrs;
+  std::vector<const StoredReference*> ref_ptrs;
+  for (const auto& r : runs) run_ptrs.push_back(r.get());
+  for (const auto& r : refs) ref_ptrs.push_back(r.get());
+  const std::vector<std::string> plots =
+      WriteRegression(results, run_ptrs, ref_ptrs, s.name, out);
+  if (!plots.empty()) fmt::print("  {} plot files of failing channels\n", plots.size());
+  stage.Commit();
+  fmt::print("  -> {}/regression.md\n", stage.target().string());
+  fmt::print("{}\n", verdicts.SummaryLine());
+  return verdicts.exit_code();
+}
+
+}  // namespace lb
