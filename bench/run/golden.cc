@@ -385,21 +385,52 @@ EngineRegression CompareWithStored(const StoredReference& ref, const RunResult& 
     er.warnings.push_back(fmt::format("tolerance {:g} differs from the {:g} recorded at the bless",
                                       tolerance, ref.info.tolerance));
   }
+  // The run's rows at the stored rows' times (the recording grid is the scenario's, so they
+  // exist): a decimated reference has no information between its rows, and a narrow feature
+  // (the kick of a PI at a step) would leave its tube there on every run.
+  Recording& sampled = er.compared;
+  sampled.channels = test.channels;
+  sampled.columns.resize(test.columns.size());
+  for (std::size_t r = 0; r < rr.rows(); ++r) {
+    const double t = rr.time[r];
+    if (run.diverged && t > test.time.back() + slack) break;
+    auto it = std::lower_bound(test.time.begin(), test.time.end(), t - slack);
+    if (it == test.time.end() || std::fabs(*it - t) > slack) {
+      throw ConfigError(fmt::format(
+          "{}: the {} run has no row at the reference's t = {:.17g} s (row {}): the recording "
+          "grid differs ([record] period or [physics] step changed? re-bless the reference if "
+          "intended)",
+          ref.csv_path, run.engine, t, r + 1));
+    }
+    // Repeated times (a discontinuity recorded twice) pair up in order.
+    const std::size_t row = static_cast<std::size_t>(it - test.time.begin()) +
+                            (r > 0 && rr.time[r - 1] == t ? 1 : 0);
+    const std::size_t k = std::min(row, test.rows() - 1);
+    sampled.time.push_back(test.time[k]);
+    for (std::size_t c = 0; c < test.columns.size(); ++c) {
+      sampled.columns[c].push_back(test.columns[c][k]);
+    }
+  }
+  if (sampled.rows() == 0) {
+    throw ConfigError(fmt::format("{}: the {} run has no row in the reference's time range",
+                                  ref.csv_path, run.engine));
+  }
   TubeOptions o;
   o.tolerance = tolerance;
   for (std::size_t c = 0; c < rr.channels.size(); ++c) {
-    const int ti = test.Find(rr.channels[c].name);
+    const int ti = sampled.Find(rr.channels[c].name);
     ChannelRegression cr;
     cr.channel = rr.channels[c].name;
     cr.unit = test.channels[ti].unit;
     cr.tolerance = tolerance;
-    const TubeResult r = CompareTube(rr.time, rr.columns[c], test.time, test.columns[ti], o);
+    const TubeResult r =
+        CompareTube(rr.time, rr.columns[c], sampled.time, sampled.columns[ti], o);
     cr.passed = r.passed && !run.diverged;
     cr.max_excursion = r.max_excursion;
-    cr.at_time = r.passed ? (run.diverged ? test.time.back() : NAN) : r.at_time;
+    cr.at_time = r.passed ? (run.diverged ? sampled.time.back() : NAN) : r.at_time;
     cr.delta_x = r.delta_x;
     cr.delta_y = r.delta_y;
-    const auto [d, at] = MaxInterpolatedDifference(test.time, test.columns[ti], rr.time,
+    const auto [d, at] = MaxInterpolatedDifference(sampled.time, sampled.columns[ti], rr.time,
                                                    rr.columns[c]);
     cr.max_abs_difference = d;
     cr.max_difference_at = at;
@@ -470,7 +501,7 @@ std::vector<std::string> WriteRegression(const std::vector<EngineRegression>& re
                         c.max_abs_difference, Number(c.max_difference_at),
                         c.passed ? "yes" : "**no**");
       if (!c.passed && e < runs.size() && e < refs.size()) {
-        const Recording& test = runs[e]->recording;
+        const Recording& test = er.compared;
         const Recording& rr = refs[e]->recording;
         const int ti = test.Find(c.channel);
         const int ri_col = rr.Find(c.channel);

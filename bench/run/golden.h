@@ -116,9 +116,13 @@ struct EngineRegression {
   std::vector<std::string> warnings;  ///< e.g. a scenario hash that differs from the bless.
   ReferenceInfo reference;
   std::string reference_csv;
+  Recording compared;  ///< The run's rows at the reference's times: what was compared.
 };
 
 /// Compares every channel of `ref` with `run` by the csv-compare tube (tolerance
+/// `tolerance`), the run taken at the reference's row times (its own rows there: the stored
+/// rows are every k-th of the same recording grid; a grid without them is bad input). Between
+/// stored rows nothing is compared. Details: by the csv-compare tube (tolerance
 /// `tolerance`, bench/report/tube.h). Throws ConfigError (bad input, exit 2) naming the
 /// reference file when a reference channel is not recorded by the run, a recorded channel is
 /// missing from the reference, or the time ranges differ (a run that diverged is a failure,

@@ -1,0 +1,287 @@
+// `loopbench bless` and `loopbench check` (README "Regression"): the stored reference pair
+// <scenario>/<engine>.{csv,json}, a check that passes on the blessed behaviour and fails,
+// naming channel, time and excursion, on a changed one; bad references (missing, corrupt,
+// edited, another channel set, another time range) exit 2 naming the file; writes leave no
+// half-written file.
+
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench/run/golden.h"
+#include "tests/cli/cli_test_util.h"
+
+namespace lb::cli_test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+/// A case folder with the CLI LTI base scenario (cli_lti, reference engine, 26 rows) as s.toml
+/// and an empty references folder.
+struct GoldenCase {
+  std::string dir, file, refs, out;
+  std::string csv() const { return refs + "/cli_lti/reference.csv"; }
+  std::string sidecar() const { return refs + "/cli_lti/reference.json"; }
+};
+
+GoldenCase MakeCase(const std::string& name) {
+  GoldenCase c;
+  c.dir = CaseDir("regression_" + name);
+  c.file = WriteText(c.dir + "/s.toml", LtiText());
+  c.refs = c.dir + "/refs";
+  c.out = c.dir + "/out";
+  return c;
+}
+
+CliResult Bless(const GoldenCase& c, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args = {"bless", c.file, "--references", c.refs};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return Cli(args);
+}
+
+CliResult Check(const GoldenCase& c, const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args = {"check", c.file, "--references", c.refs, "--out", c.out};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return Cli(args);
+}
+
+/// Rewrites the stored CSV as `text` and makes the sidecar agree (hash, rows), as a bless of
+/// that trajectory would have: the tests of channel sets and time ranges need a consistent
+/// pair that differs from the run.
+void ReplaceReferenceCsv(const GoldenCase& c, const std::string& text) {
+  WriteText(c.csv(), text);
+  json j = ReadJson(c.sidecar());
+  j["csv_hash"] = Fnv1a64Hex(text);
+  std::size_t lines = 0;
+  for (char ch : text) lines += ch == '\n';
+  j["stored_rows"] = lines - 1;
+  WriteText(c.sidecar(), j.dump(2));
+}
+
+/// Every line of `text` with its `column`-th comma-separated cell removed.
+std::string DropColumn(const std::string& text, std::size_t column) {
+  std::istringstream in(text);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    cells.erase(cells.begin() + static_cast<long>(column));
+    for (std::size_t k = 0; k < cells.size(); ++k) out += (k ? "," : "") + cells[k];
+    out += "\n";
+  }
+  return out;
+}
+
+TEST_CASE("bless writes the reference pair and check passes on the same behaviour",
+          "[regression]") {
+  const GoldenCase c = MakeCase("bless_check");
+  const CliResult b = Bless(c);
+  INFO(b.output);
+  REQUIRE(b.code == 0);
+  CHECK(Contains(b.output, "y/plant/output"));
+  CHECK(Contains(b.output, "new"));
+  REQUIRE(fs::exists(c.csv()));
+  const json j = ReadJson(c.sidecar());
+  for (const char* k : {"loopbench_version", "engine_description", "build_type",
+                        "scenario_hash", "date", "csv_hash"}) {
+    INFO(k);
+    CHECK_FALSE(j.at(k).get<std::string>().empty());
+  }
+  CHECK(j.at("scenario") == "cli_lti");
+  CHECK(j.at("engine") == "reference");
+  CHECK(j.at("tolerance") == 0.002);
+  CHECK(j.at("recorded_rows") == 26);
+  CHECK(j.at("stored_rows") == 26);
+  CHECK(j.at("decimation") == 1);
+  CHECK(j.at("max_rows") == kMaxReferenceRows);
+  CHECK(ReadSignals(c.csv()).time.size() == 26);
+  CHECK(PartialFiles(c.refs).empty());
+
+  const CliResult k = Check(c);
+  INFO(k.output);
+  CHECK(k.code == 0);
+  CHECK(Contains(k.output, "pass"));
+  const json r = ReadJson(c.out + "/cli_lti/regression.json");
+  CHECK(r.at("passed") == true);
+  const json& channels = r.at("engines").at("reference").at("channels");
+  CHECK(channels.contains("y/plant/output"));
+  CHECK(channels.contains("u/plant/input"));
+  for (const auto& [name, ch] : channels.items()) {
+    INFO(name);
+    CHECK(ch.at("passed") == true);
+    CHECK(ch.at("max_excursion") == 0);
+  }
+  CHECK(r.at("engines").at("reference").at("warnings").empty());
+  CHECK(fs::exists(c.out + "/cli_lti/regression.md"));
+  CHECK_FALSE(fs::exists(c.out + "/cli_lti/plots"));
+  CHECK(fs::exists(c.out + "/cli_lti/reference/signals.csv"));
+  CHECK(PartialFiles(c.out).empty());
+
+  // A run folder is checked from its signals.csv and scenario.toml.
+  const CliResult run = Cli({"run", c.file, "--out", c.dir + "/runs"});
+  REQUIRE(run.code == 0);
+  const CliResult f = Cli({"check", c.dir + "/runs/cli_lti/reference", "--references", c.refs,
+                           "--out", c.dir + "/out_folder"});
+  INFO(f.output);
+  CHECK(f.code == 0);
+}
+
+TEST_CASE("bless decimates to at most kMaxReferenceRows rows and keeps the last one",
+          "[regression]") {
+  const GoldenCase c = MakeCase("decimation");
+  // 10 s at a 2 ms recording period: 5001 rows, every 3rd kept (k = ceil(5001/2000)) + the last.
+  const CliResult b = Bless(c, {"--set", "duration=10"});
+  INFO(b.output);
+  REQUIRE(b.code == 0);
+  const json j = ReadJson(c.sidecar());
+  CHECK(j.at("recorded_rows") == 5001);
+  CHECK(j.at("decimation") == 3);
+  const Csv csv = ReadSignals(c.csv());
+  CHECK(csv.time.size() == 1668);  // rows 0, 3, ..., 4998 (1667) and row 5000
+  CHECK(j.at("stored_rows") == csv.time.size());
+  CHECK(csv.time.size() <= kMaxReferenceRows);
+  CHECK(csv.time.back() == Approx(10.0).margin(1e-12));
+  CHECK(csv.time[1] == Approx(0.006).margin(1e-12));
+  // The full-rate run stays inside the tube of its own decimated trajectory.
+  const CliResult k = Check(c, {"--set", "duration=10"});
+  INFO(k.output);
+  CHECK(k.code == 0);
+}
+
+TEST_CASE("check fails a changed gain naming channel, time and excursion and bless shows the change",
+          "[regression]") {
+  const GoldenCase c = MakeCase("perturbed");
+  REQUIRE(Bless(c).code == 0);
+  const CliResult k = Check(c, {"--set", "controller.params.k=5.5"});
+  INFO(k.output);
+  CHECK(k.code == 1);
+  CHECK(Contains(k.output, "FAIL"));
+  CHECK(Contains(k.output, "y/plant/output at t = "));
+  CHECK(Contains(k.output, "u/plant/input at t = "));
+  // The changed scenario is still compared, with the hash difference said.
+  CHECK(Contains(k.output, "scenario hash"));
+  const json r = ReadJson(c.out + "/cli_lti/regression.json");
+  CHECK(r.at("passed") == false);
+  const json& y = r.at("engines").at("reference").at("channels").at("y/plant/output");
+  CHECK(y.at("passed") == false);
+  CHECK(y.at("max_excursion").get<double>() > 0);
+  CHECK(y.at("at_time").is_number());
+  // The reference channel r/plant/output does not depend on the gain.
+  CHECK(r.at("engines").at("reference").at("channels").at("r/plant/output").at("passed") ==
+        true);
+  const std::string plot = c.out + "/cli_lti/" + y.at("plot").get<std::string>();
+  CHECK(fs::exists(plot));
+  CHECK(fs::exists(c.out + "/cli_lti/plots/reference__y_plant_output.svg"));
+  CHECK(fs::exists(c.out + "/cli_lti/plots/reference__y_plant_output__difference.png"));
+  CHECK(Contains(ReadText(c.out + "/cli_lti/regression.md"), "**no**"));
+
+  // A tiny change inside the tube passes.
+  CHECK(Check(c, {"--set", "controller.params.k=5.0000001"}).code == 0);
+
+  // Re-blessing with the new gain says which channels changed and by how much.
+  const CliResult b = Bless(c, {"--set", "controller.params.k=5.5"});
+  INFO(b.output);
+  REQUIRE(b.code == 0);
+  CHECK(Contains(b.output, "y/plant/output"));
+  CHECK(Contains(b.output, "changed: max |diff|"));
+  CHECK(Contains(b.output, "unchanged"));
+  CHECK_FALSE(Contains(b.output, "r/plant/output "));  // unchanged channels are not listed
+  CHECK(Check(c, {"--set", "controller.params.k=5.5"}).code == 0);
+  CHECK(Check(c).code == 1);
+}
+
+TEST_CASE("check exits 2 naming the file for a missing or corrupt reference", "[regression]") {
+  const GoldenCase c = MakeCase("corrupt");
+  SECTION("no reference at all") {
+    CheckExit2(Check(c), {"cli_lti", "bless"});
+    CheckExit2(Check(c, {"--engine", "reference"}), {c.sidecar(), "missing"});
+  }
+  REQUIRE(Bless(c).code == 0);
+  SECTION("one byte of the CSV changed") {
+    std::string text = ReadText(c.csv());
+    const std::size_t at = text.find_last_of("123456789");
+    REQUIRE(at != std::string::npos);
+    text[at] = text[at] == '9' ? '8' : '9';
+    WriteText(c.csv(), text);
+    CheckExit2(Check(c), {c.csv(), "hash", "re-bless"});
+  }
+  SECTION("the CSV is missing") {
+    fs::remove(c.csv());
+    CheckExit2(Check(c), {c.csv(), "missing"});
+  }
+  SECTION("the sidecar is not JSON") {
+    WriteText(c.sidecar(), "{ \"scenario\": ");
+    CheckExit2(Check(c), {c.sidecar(), "not valid JSON"});
+  }
+  SECTION("the sidecar lacks a field") {
+    json j = ReadJson(c.sidecar());
+    j.erase("tolerance");
+    WriteText(c.sidecar(), j.dump());
+    CheckExit2(Check(c), {c.sidecar(), "tolerance"});
+  }
+  SECTION("a consistent pair whose CSV does not parse") {
+    ReplaceReferenceCsv(c, "\"time\",\"y/plant/output\"\n0,abc\n0.1,1\n");
+    CheckExit2(Check(c), {c.csv()});
+  }
+  CHECK_FALSE(fs::exists(c.out + "/cli_lti"));  // nothing written for bad input
+}
+
+TEST_CASE("check exits 2 when the channel sets or the time ranges differ", "[regression]") {
+  const GoldenCase c = MakeCase("channels");
+  REQUIRE(Bless(c).code == 0);
+  const std::string text = ReadText(c.csv());
+  const std::string header = text.substr(0, text.find('\n'));
+  REQUIRE(Contains(header, "\"y/plant/output\""));
+  SECTION("the reference lacks a channel the run records") {
+    // Columns: time, then the channels; drop the last one.
+    std::size_t columns = 1;
+    for (char ch : header) columns += ch == ',';
+    const std::string last = header.substr(header.rfind(',') + 1);
+    ReplaceReferenceCsv(c, DropColumn(text, columns - 1));
+    CheckExit2(Check(c), {c.csv(), "lacks", last.substr(1, last.size() - 2)});
+  }
+  SECTION("the reference has a channel the run does not record") {
+    ReplaceReferenceCsv(
+        c, Replace(text, "\"y/plant/output\"", "\"y/plant/elsewhere\""));
+    CheckExit2(Check(c), {c.csv(), "y/plant/elsewhere", "not recorded"});
+  }
+  SECTION("another recording grid") {
+    CheckExit2(Check(c, {"--set", "record.period=0.005"}), {c.csv(), "recording grid"});
+  }
+  SECTION("another duration") {
+    CheckExit2(Check(c, {"--set", "duration=0.04"}), {c.csv(), "time ranges differ"});
+  }
+}
+
+TEST_CASE("bless writes atomically and never blesses a diverged run", "[regression]") {
+  const GoldenCase c = MakeCase("atomic");
+  REQUIRE(Bless(c).code == 0);
+  const std::string csv = ReadText(c.csv()), sidecar = ReadText(c.sidecar());
+  // A negative gain makes the loop unstable: the run diverges and nothing is written.
+  const CliResult b = Bless(c, {"--set", "controller.params.k=-10"});
+  INFO(b.output);
+  CheckExit2(b, {"diverged", "not blessed"});
+  CHECK(ReadText(c.csv()) == csv);
+  CHECK(ReadText(c.sidecar()) == sidecar);
+  CHECK(PartialFiles(c.refs).empty());
+  for (const auto& e : fs::recursive_directory_iterator(c.refs)) {
+    INFO(e.path());
+    CHECK_FALSE(Contains(e.path().filename().string(), ".new-"));
+  }
+  // A CSV replaced without its sidecar (a bless interrupted between its two renames) is
+  // detected, not compared.
+  REQUIRE(Bless(c, {"--set", "controller.params.k=6"}).code == 0);
+  const std::string csv6 = ReadText(c.csv());
+  WriteText(c.sidecar(), sidecar);
+  CheckExit2(Check(c), {c.csv(), "hash"});
+  CHECK(csv6 != csv);
+}
+
+}  // namespace
+}  // namespace lb::cli_test
