@@ -196,6 +196,18 @@ TEST_CASE("check fails a changed gain naming channel, time and excursion and ble
   CHECK(Check(c).code == 1);
 }
 
+TEST_CASE("check fails a run that diverges before the reference ends", "[regression]") {
+  const GoldenCase c = MakeCase("diverged");
+  REQUIRE(Bless(c).code == 0);
+  const CliResult k = Check(c, {"--set", "controller.params.k=-10"});
+  INFO(k.output);
+  CHECK(k.code == 1);
+  CHECK(Contains(k.output, "diverged at t = "));
+  const json r = ReadJson(c.out + "/cli_lti/regression.json");
+  CHECK(r.at("engines").at("reference").at("diverged") == true);
+  CHECK(r.at("passed") == false);
+}
+
 TEST_CASE("check exits 2 naming the file for a missing or corrupt reference", "[regression]") {
   const GoldenCase c = MakeCase("corrupt");
   SECTION("no reference at all") {
