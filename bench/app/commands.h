@@ -79,6 +79,19 @@ int TunePidCommand(const TuneArgs& args, const std::string& rule);
 /// stable design, or a verification run diverges or is not stable (bench/tune/tune_nctf.h).
 int TuneNctfCommand(const TuneArgs& args);
 
+/// `loopbench report` arguments.
+struct ReportArgs {
+  std::string folder;   ///< A study folder, a run folder or a parity folder.
+  std::string out_dir;  ///< Where report.html and report.md go; "" = `folder`.
+};
+
+/// `loopbench report <folder>`: report.html (self-contained: inline CSS and SVG, no script)
+/// and report.md of a study folder (any layout), a run folder or the parity folder of
+/// `run --engine all`, each written through a temporary name and renamed. 0 once written;
+/// an unknown folder kind or a missing or corrupt study.json / summary.json / parity.json is a
+/// ConfigError naming it (exit 2). README "Reports".
+int ReportCommand(const ReportArgs& args);
+
 // Shared by the commands.
 
 /// The shipped scenario folder: $LOOPBENCH_SCENARIOS if set; else, for the binary in the build

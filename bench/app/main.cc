@@ -1,4 +1,5 @@
-// The loopbench command line: list, describe, run, render, sweep, demo, study, tune pid|nctf.
+// The loopbench command line: list, describe, run, render, sweep, demo, study, report, tune
+// pid|nctf.
 // This file parses the arguments and dispatches to the commands of bench/app/commands.h (study
 // straight to bench/study's RunStudy).
 // Exit codes: the one rule of bench/run/exit_codes.h (0 every verdict passed, 1 a verdict
@@ -114,6 +115,13 @@ int Main(int argc, char** argv) {
       ->take_all();
   tune_nctf->add_option("--out", tune_nctf_args.out_dir, "output directory (default out/)");
 
+  auto* report = app.add_subcommand(
+      "report", "report.html and report.md of a study, run or parity folder (README Reports)");
+  ReportArgs report_args;
+  report->add_option("folder", report_args.folder, "study folder, run folder or parity folder")
+      ->required();
+  report->add_option("--out", report_args.out_dir, "output folder (default: the folder itself)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -128,6 +136,7 @@ int Main(int argc, char** argv) {
   if (sweep->parsed()) return SweepCommand(sweep_args);
   if (demo->parsed()) return DemoCommand(demo_out, demo_no_render);
   if (study->parsed()) return RunStudy(study_options).exit_code;
+  if (report->parsed()) return ReportCommand(report_args);
   if (tune_pid->parsed()) return TunePidCommand(tune_pid_args, tune_rule);
   if (tune_nctf->parsed()) return TuneNctfCommand(tune_nctf_args);
   return kExitUsage;  // unreachable: CLI11 requires one subcommand (and one of tune's)

@@ -1,0 +1,692 @@
+// `loopbench report <folder>`: one self-contained report.html (inline CSS and SVG, no script,
+// no network) and report.md of a study folder (layouts step, metrics, sweep), a run folder or
+// the parity folder of `loopbench run --engine all`. README "Reports".
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bench/app/commands.h"
+#include "bench/core/error.h"
+#include "bench/core/version.h"
+
+namespace lb {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+/// One metric column of the comparison table: values are shown as `scale` × the stored value in
+/// `unit`.
+struct Column {
+  std::string key;    ///< The key in study.json / summary.json.
+  std::string label;  ///< Header text.
+  std::string unit;   ///< Display unit ("" = none).
+  double scale = 1;   ///< Display unit per stored unit.
+};
+
+/// One table row: a run (condition × controller, value × case, or an engine).
+struct Row {
+  std::string group;  ///< Best values are chosen among the rows of one group.
+  std::string label;  ///< Controller, case or engine.
+  std::string status;  ///< ok, unstable, not settled, diverged, not run, error: ...
+  std::vector<std::optional<double>> values;  ///< One per column, display unit; empty = n/a.
+  std::string folder;                          ///< The run folder, relative to the report.
+};
+
+/// Everything the page shows, read from the folder.
+struct Report {
+  std::string kind;  ///< "study (step)", "study (metrics)", "study (sweep)", "run", "parity".
+  std::string title, description;
+  std::vector<std::pair<std::string, std::string>> facts;  ///< "what was compared and how".
+  std::vector<std::pair<std::string, std::string>> controllers;  ///< label, how obtained.
+  std::set<std::string> engines;
+  std::string loopbench_version;
+  std::string written;  ///< The study's / run's files' date (UTC).
+  std::string table_title;
+  std::vector<Column> columns;
+  std::vector<Row> rows;
+  bool mark_best = true;
+  std::vector<std::string> verdicts;                         ///< Parity or study verdict lines.
+  std::vector<std::pair<std::string, std::string>> svgs;     ///< caption, file (relative).
+  std::vector<std::pair<std::string, std::string>> videos;   ///< caption, file (relative).
+};
+
+const char kKinds[] =
+    "a study folder (study.json, written by `loopbench study`; layouts step, metrics, sweep), a "
+    "run folder (summary.json and signals.csv, written by `loopbench run`) or the parity folder "
+    "of `loopbench run --engine all` (parity.json)";
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Parses a JSON file; a missing, unreadable or corrupt one is a ConfigError naming it.
+json ReadJsonFile(const fs::path& p, const std::string& what) {
+  if (!fs::exists(p)) throw ConfigError(p.string() + ": missing (" + what + ")");
+  std::ifstream in(p);
+  if (!in) throw ConfigError(p.string() + ": cannot be read (" + what + ")");
+  try {
+    json j = json::parse(in);
+    if (!j.is_object()) throw ConfigError(p.string() + ": not a JSON object (" + what + ")");
+    return j;
+  } catch (const json::exception& e) {
+    throw ConfigError(p.string() + ": corrupt JSON (" + what + "): " + e.what());
+  }
+}
+
+std::string Str(const json& j, const char* key) {
+  auto it = j.find(key);
+  if (it == j.end() || !it->is_string()) return "";
+  return it->get<std::string>();
+}
+
+std::optional<double> Num(const json& j, const std::string& key) {
+  auto it = j.find(key);
+  if (it == j.end() || !it->is_number()) return std::nullopt;
+  return it->get<double>();
+}
+
+std::string FileDateUtc(const fs::path& p) {
+  struct stat st {};
+  if (::stat(p.c_str(), &st) != 0) return "";
+  const std::time_t tt = st.st_mtime;
+  std::tm tm{};
+  gmtime_r(&tt, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &tm);
+  return buf;
+}
+
+std::string Fmt(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+std::string Esc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    switch (c) {
+      case '&': o += "&amp;"; break;
+      case '<': o += "&lt;"; break;
+      case '>': o += "&gt;"; break;
+      case '"': o += "&quot;"; break;
+      default: o += c;
+    }
+  }
+  return o;
+}
+
+std::string MdEsc(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '|') o += "\\";
+    o += c;
+  }
+  return o;
+}
+
+std::vector<fs::path> Sorted(const fs::path& dir, const std::string& ext) {
+  std::vector<fs::path> out;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return out;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && e.path().extension() == ext) out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+/// The engine description of a run folder's summary.json, if any.
+void AddEngine(const fs::path& run_dir, Report& r) {
+  std::ifstream in(run_dir / "summary.json");
+  if (!in) return;
+  try {
+    const json j = json::parse(in);
+    const std::string e = Str(j, "engine");
+    if (!e.empty()) r.engines.insert(e);
+  } catch (const json::exception&) {
+  }
+}
+
+// ---- Reading the folder kinds ------------------------------------------------------------
+
+void ReadStudy(const fs::path& dir, Report& r) {
+  const json j = ReadJsonFile(dir / "study.json", "the study's results, written by loopbench study");
+  const std::string layout = j.contains("layout") ? Str(j, "layout") : "step";
+  if (layout != "step" && layout != "metrics" && layout != "sweep")
+    throw ConfigError((dir / "study.json").string() + ": layout \"" + layout +
+                      "\" is not one of step, metrics, sweep");
+  if (!j.contains("runs") || !j["runs"].is_array())
+    throw ConfigError((dir / "study.json").string() + ": corrupt: no \"runs\" array");
+  r.kind = "study (" + layout + ")";
+  r.title = "Study " + Str(j, "study");
+  r.description = Str(j, "description");
+  r.loopbench_version = Str(j, "loopbench_version");
+  r.written = FileDateUtc(dir / "study.json");
+  r.facts.push_back({"Layout", layout});
+  if (!Str(j, "scenario").empty()) r.facts.push_back({"Scenario", Str(j, "scenario")});
+  if (j.contains("cases") && j["cases"].is_array())
+    for (const json& c : j["cases"]) {
+      std::string how = Str(c, "scenario");
+      if (c.contains("set") && !c["set"].empty()) how += " with " + c["set"].dump();
+      r.facts.push_back({"Case " + Str(c, "label"), how.empty() ? "the base scenario" : how});
+    }
+  if (j.contains("axes") && j["axes"].is_array())
+    for (const json& a : j["axes"]) {
+      std::string labels;
+      const json& shown = a.contains("labels") && !a["labels"].empty() ? a["labels"] : a["values"];
+      if (shown.is_array())
+        for (const json& l : shown)
+          labels += (labels.empty() ? "" : ", ") + (l.is_string() ? l.get<std::string>() : l.dump());
+      const std::string title = Str(a, "title");
+      r.facts.push_back({"Axis " + (title.empty() ? "" : title + ": ") + Str(a, "key"), labels});
+    }
+  if (layout == "sweep" && j.contains("sweep")) {
+    const json& s = j["sweep"];
+    r.facts.push_back({"Swept key", Str(s, "key") + " (" + Str(s, "unit") + ")"});
+  }
+  if (j.contains("overrides") && !j["overrides"].empty())
+    r.facts.push_back({"Overrides (--set)", j["overrides"].dump()});
+  if (!Str(j, "baseline").empty()) r.facts.push_back({"Baseline", Str(j, "baseline")});
+  if (j.contains("controllers") && j["controllers"].is_array())
+    for (const json& c : j["controllers"]) {
+      std::string how = Str(c, "tune") + ": " + Str(c, "summary");
+      if (c.contains("set") && !c["set"].empty()) how += "; set " + c["set"].dump();
+      if (!Str(c, "error").empty()) how += "; tuning failed: " + Str(c, "error");
+      r.controllers.push_back({Str(c, "label"), how});
+    }
+  if (layout == "step") {
+    const std::string unit = j.contains("units") ? Str(j["units"], "e_ss") : "";
+    r.columns = {{"overshoot", "Overshoot", "%", 1},
+                 {"settling_time", "Settling time", "s", 1},
+                 {"e_ss", "E_ss", unit, 1},
+                 {"iae", "IAE", unit.empty() ? "s" : unit + "*s", 1}};
+  } else {
+    for (const json& m : j.value("metrics", json::array()))
+      r.columns.push_back({Str(m, "name"), Str(m, "label"), Str(m, "display_unit"),
+                           Num(m, "display_scale").value_or(1.0)});
+  }
+  std::string sweep_label = "value";
+  if (layout == "sweep" && j.contains("sweep")) {
+    sweep_label = Str(j["sweep"], "label");
+    if (sweep_label.empty()) sweep_label = Str(j["sweep"], "key");
+  }
+  for (const json& run : j["runs"]) {
+    Row row;
+    if (layout == "sweep") {
+      row.group = sweep_label + " = " + Fmt(Num(run, "value").value_or(NAN));
+      row.label = Str(run, "case");
+    } else {
+      row.group = Str(run, "condition");
+      row.label = Str(run, "controller");
+    }
+    row.folder = Str(run, "folder");
+    if (layout == "step") {
+      row.status = Str(run, "classification");
+      if (row.status.empty()) row.status = Str(run, "status");
+    } else {
+      row.status = Str(run, "status");
+      if (!Str(run, "error").empty()) row.status = "error: " + Str(run, "error");
+    }
+    const json& src = layout == "step" ? run : run.value("metrics", json::object());
+    for (const Column& c : r.columns) {
+      const auto v = Num(src, c.key);
+      row.values.push_back(v ? std::optional<double>(*v * c.scale) : std::nullopt);
+    }
+    if (!row.folder.empty()) AddEngine(dir / row.folder, r);
+    r.rows.push_back(std::move(row));
+  }
+  r.table_title = layout == "sweep" ? "Metrics per swept value and case"
+                                    : "Metrics per condition and controller";
+  if (!Str(j, "verdicts").empty()) r.verdicts.push_back("study: " + Str(j, "verdicts"));
+  for (const fs::path& p : Sorted(dir / "plots", ".svg"))
+    r.svgs.push_back({p.stem().string(), "plots/" + p.filename().string()});
+  for (const fs::path& p : Sorted(dir / "videos", ".mp4"))
+    r.videos.push_back({p.stem().string(), "videos/" + p.filename().string()});
+}
+
+/// Columns = every metric of the summaries, in order of first appearance.
+void AddSummaryRow(const fs::path& run_dir, const std::string& rel, const std::string& label,
+                   Report& r) {
+  const json s = ReadJsonFile(run_dir / "summary.json", "the run's summary, written by loopbench run");
+  if (r.loopbench_version.empty()) r.loopbench_version = Str(s, "loopbench_version");
+  if (r.written.empty()) r.written = FileDateUtc(run_dir / "summary.json");
+  if (!Str(s, "engine").empty()) r.engines.insert(Str(s, "engine"));
+  const json metrics = s.value("metrics", json::object());
+  const json units = s.value("metric_units", json::object());
+  for (auto it = metrics.begin(); it != metrics.end(); ++it) {
+    const std::string name = it.key();
+    const bool known = std::any_of(r.columns.begin(), r.columns.end(),
+                                   [&](const Column& c) { return c.key == name; });
+    if (!known) r.columns.push_back({name, name, Str(units, name.c_str()), 1});
+  }
+  Row row;
+  row.group = "run";
+  row.label = label;
+  row.status = Str(s, "status");
+  row.folder = rel;
+  r.rows.push_back(std::move(row));
+}
+
+void FillSummaryValues(const fs::path& base, Report& r) {
+  for (Row& row : r.rows) {
+    const json s = ReadJsonFile(base / row.folder / "summary.json", "the run's summary");
+    const json metrics = s.value("metrics", json::object());
+    row.values.clear();
+    for (const Column& c : r.columns) row.values.push_back(Num(metrics, c.key));
+  }
+}
+
+void AddRunMedia(const fs::path& run_dir, const std::string& rel, const std::string& label,
+                 Report& r) {
+  for (const fs::path& p : Sorted(run_dir / "plots", ".svg"))
+    r.svgs.push_back({label + ": " + p.stem().string(), rel + "plots/" + p.filename().string()});
+  if (fs::exists(run_dir / "video.mp4")) r.videos.push_back({label, rel + "video.mp4"});
+}
+
+void ReadRun(const fs::path& dir, Report& r) {
+  r.kind = "run";
+  r.title = "Run " + dir.filename().string();
+  AddSummaryRow(dir, ".", dir.filename().string(), r);
+  FillSummaryValues(dir, r);
+  r.mark_best = false;
+  r.table_title = "Metrics of the run";
+  std::ifstream sc(dir / "scenario.toml");
+  std::string line;
+  while (std::getline(sc, line))
+    if (line.rfind("name = ", 0) == 0 || line.rfind("description = ", 0) == 0)
+      r.facts.push_back({line.substr(0, line.find(' ')), line.substr(line.find('=') + 2)});
+  r.facts.push_back({"Scenario", "scenario.toml (the effective scenario of the run)"});
+  AddRunMedia(dir, "", "run", r);
+}
+
+void ReadParity(const fs::path& dir, Report& r) {
+  const json p = ReadJsonFile(dir / "parity.json", "the engines' parity, written by loopbench run");
+  r.kind = "parity";
+  r.title = "Engines compared: " + Str(p, "scenario");
+  r.loopbench_version = Str(p, "loopbench_version");
+  r.written = FileDateUtc(dir / "parity.json");
+  r.facts.push_back({"Scenario", Str(p, "scenario")});
+  if (auto t = Num(p, "tolerance")) r.facts.push_back({"Parity tolerance", Fmt(*t)});
+  const json engines = p.value("engines", json::object());
+  for (auto it = engines.begin(); it != engines.end(); ++it) {
+    const std::string name = it.key();
+    const json& e = it.value();
+    if (!e.is_object()) continue;
+    std::string failed;
+    const json channels = e.contains("channels") ? e["channels"] : json::object();
+    for (auto ct = channels.begin(); ct != channels.end(); ++ct) {
+      const std::string ch = ct.key();
+      const json& c = ct.value();
+      if (c.is_object() && !c.value("passed", true))
+      if (!c.value("passed", true))
+        failed += (failed.empty() ? "" : ", ") + ch + " (max excursion " +
+                  Fmt(Num(c, "max_excursion").value_or(NAN)) + " > " +
+                  Fmt(Num(c, "tolerance").value_or(NAN)) + " " + Str(c, "unit") + ")";
+    }
+    r.verdicts.push_back("parity " + name + ": " +
+                         (e.value("passed", false) ? "passed" : "FAILED: " + failed));
+    if (fs::exists(dir / name / "summary.json")) AddSummaryRow(dir / name, name, name, r);
+  }
+  r.verdicts.push_back(std::string("parity: ") + (p.value("passed", false) ? "passed" : "FAILED"));
+  FillSummaryValues(dir, r);
+  r.mark_best = false;
+  r.table_title = "Metrics per engine";
+  for (const Row& row : r.rows) AddRunMedia(dir / row.folder, row.folder + "/", row.label, r);
+  if (fs::exists(dir / "parity.mp4")) r.videos.insert(r.videos.begin(), {"engines side by side", "parity.mp4"});
+}
+
+// ---- Best values -------------------------------------------------------------------------
+
+/// best[i][c]: row i holds the best value of column c in its group: the smallest magnitude
+/// among the rows of the group whose status is "ok" and whose value is defined, when the group
+/// has at least two such rows (ties are all best).
+std::vector<std::vector<bool>> BestCells(const Report& r) {
+  std::vector<std::vector<bool>> best(r.rows.size(), std::vector<bool>(r.columns.size(), false));
+  if (!r.mark_best) return best;
+  for (size_t c = 0; c < r.columns.size(); ++c) {
+    std::map<std::string, std::vector<size_t>> groups;
+    for (size_t i = 0; i < r.rows.size(); ++i) {
+      const auto& v = r.rows[i].values[c];
+      if (r.rows[i].status == "ok" && v && std::isfinite(*v)) groups[r.rows[i].group].push_back(i);
+    }
+    for (const auto& [g, idx] : groups) {
+      if (idx.size() < 2) continue;
+      double m = INFINITY;
+      for (size_t i : idx) m = std::min(m, std::fabs(*r.rows[i].values[c]));
+      for (size_t i : idx) best[i][c] = std::fabs(*r.rows[i].values[c]) == m;
+    }
+  }
+  return best;
+}
+
+bool Flagged(const Row& row) { return row.status != "ok"; }
+
+// ---- SVG ---------------------------------------------------------------------------------
+
+const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
+                                "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+
+/// The study's SVG text without its XML prolog, its ids prefixed with `prefix` (and the
+/// references to them), sized by the page's CSS.
+std::string InlineSvg(const std::string& text, const std::string& prefix) {
+  const size_t start = text.find("<svg");
+  if (start == std::string::npos) return "";
+  std::string s = text.substr(start);
+  s = std::regex_replace(s, std::regex(R"(\bid=")"), "id=\"" + prefix);
+  s = std::regex_replace(s, std::regex(R"(url\(#)"), "url(#" + prefix);
+  s = std::regex_replace(s, std::regex(R"(href="#)"), "href=\"#" + prefix);
+  return s;
+}
+
+/// Ticks spanning [lo, hi]: steps of 1, 2 or 5 × 10^k, about five of them.
+std::vector<double> Ticks(double lo, double hi) {
+  const double span = hi - lo;
+  const double raw = span / 5;
+  const double p = std::pow(10.0, std::floor(std::log10(raw)));
+  double step = p;
+  for (double f : {1.0, 2.0, 5.0, 10.0})
+    if (f * p >= raw) {
+      step = f * p;
+      break;
+    }
+  std::vector<double> t;
+  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + step * 1e-9; v += step)
+    t.push_back(std::fabs(v) < step * 1e-9 ? 0.0 : v);
+  return t;
+}
+
+/// A grouped bar chart of column `c`: one group of bars per row group, one bar per row label
+/// (in its colour), bars from 0; n/a where a row has no value, a hatched outline where the
+/// row's status is not ok.
+std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& groups,
+                     const std::vector<std::string>& labels) {
+  const double W = 640, H = 300, left = 70, right = 10, top = 30, bottom = 60;
+  double lo = 0, hi = 0;
+  for (const Row& row : r.rows)
+    if (row.values[c] && std::isfinite(*row.values[c])) {
+      lo = std::min(lo, *row.values[c]);
+      hi = std::max(hi, *row.values[c]);
+    }
+  if (hi == lo) hi = lo + 1;
+  const std::vector<double> ticks = Ticks(lo, hi);
+  lo = std::min(lo, ticks.front());
+  hi = std::max(hi, ticks.back());
+  auto y = [&](double v) { return top + (hi - v) / (hi - lo) * (H - top - bottom); };
+  const Column& col = r.columns[c];
+  const std::string axis = col.label + (col.unit.empty() ? "" : " (" + col.unit + ")");
+  std::ostringstream o;
+  o << "<svg class=\"bars\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << W << ' ' << H
+    << "\" role=\"img\" aria-label=\"" << Esc(axis) << "\">\n";
+  o << "<text x=\"" << W / 2 << "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\">"
+    << Esc(axis) << "</text>\n";
+  for (double t : ticks) {
+    o << "<line x1=\"" << left << "\" x2=\"" << W - right << "\" y1=\"" << y(t) << "\" y2=\""
+      << y(t) << "\" stroke=\"#ddd\"/>";
+    o << "<text x=\"" << left - 4 << "\" y=\"" << y(t) + 4
+      << "\" text-anchor=\"end\" font-size=\"11\">" << Fmt(t) << "</text>\n";
+  }
+  o << "<text transform=\"translate(14," << (top + H - bottom) / 2
+    << ") rotate(-90)\" text-anchor=\"middle\" font-size=\"12\">" << Esc(axis) << "</text>\n";
+  const double gw = (W - left - right) / std::max<size_t>(1, groups.size());
+  const double bw = gw * 0.8 / std::max<size_t>(1, labels.size());
+  for (size_t g = 0; g < groups.size(); ++g) {
+    const double gx = left + g * gw + gw * 0.1;
+    for (const Row& row : r.rows) {
+      if (row.group != groups[g]) continue;
+      const size_t k = std::find(labels.begin(), labels.end(), row.label) - labels.begin();
+      const double x = gx + k * bw;
+      const auto& v = row.values[c];
+      if (!v || !std::isfinite(*v)) {
+        o << "<text x=\"" << x + bw / 2 << "\" y=\"" << y(0) - 3
+          << "\" text-anchor=\"middle\" font-size=\"9\">n/a</text>";
+        continue;
+      }
+      const double y0 = y(std::max(0.0, *v)), y1 = y(std::min(0.0, *v));
+      o << "<rect x=\"" << x << "\" y=\"" << y0 << "\" width=\"" << bw * 0.9 << "\" height=\""
+        << std::max(0.5, y1 - y0) << "\" fill=\"" << kColours[k % 8] << "\""
+        << (Flagged(row) ? " fill-opacity=\"0.35\" stroke=\"#000\" stroke-dasharray=\"3 2\"" : "")
+        << "><title>" << Esc(row.group + ", " + row.label + ": " + Fmt(*v) + " " + col.unit +
+                             (Flagged(row) ? " (" + row.status + ")" : ""))
+        << "</title></rect>";
+    }
+    o << "<text x=\"" << left + g * gw + gw / 2 << "\" y=\"" << H - bottom + 16
+      << "\" text-anchor=\"middle\" font-size=\"11\">" << Esc(groups[g]) << "</text>\n";
+  }
+  o << "<line x1=\"" << left << "\" x2=\"" << W - right << "\" y1=\"" << y(0) << "\" y2=\""
+    << y(0) << "\" stroke=\"#000\"/>";
+  o << "<line x1=\"" << left << "\" x2=\"" << left << "\" y1=\"" << top << "\" y2=\""
+    << H - bottom << "\" stroke=\"#000\"/>\n";
+  for (size_t k = 0; k < labels.size(); ++k) {
+    const double lx = left + k * 110;
+    o << "<rect x=\"" << lx << "\" y=\"" << H - 22 << "\" width=\"12\" height=\"12\" fill=\""
+      << kColours[k % 8] << "\"/><text x=\"" << lx + 16 << "\" y=\"" << H - 12
+      << "\" font-size=\"11\">" << Esc(labels[k]) << "</text>";
+  }
+  o << "\n</svg>";
+  return o.str();
+}
+
+// ---- Writing -----------------------------------------------------------------------------
+
+const char kCss[] = R"(body{font-family:sans-serif;margin:2em;max-width:1200px;color:#222}
+table{border-collapse:collapse;margin:1em 0}th,td{border:1px solid #bbb;padding:3px 8px}
+td.num{text-align:right;font-variant-numeric:tabular-nums}td.best{background:#d9f2d9;font-weight:bold}
+tr.flag td{background:#fde2e2}td.status{font-style:italic}
+figure{margin:1em 0}figure svg{width:100%;height:auto;max-width:960px;display:block;border:1px solid #eee}
+video{max-width:100%;display:block}dt{font-weight:bold}dd{margin:0 0 .4em 1.5em})";
+
+std::string StatusText(const Row& row) { return row.status.empty() ? "?" : row.status; }
+
+std::string HeaderOf(const Column& c) {
+  return c.label + (c.unit.empty() ? "" : " (" + c.unit + ")");
+}
+
+void Unique(std::vector<std::string>& v, const std::string& s) {
+  if (std::find(v.begin(), v.end(), s) == v.end()) v.push_back(s);
+}
+
+std::string Html(const Report& r, const fs::path& folder, const fs::path& out_dir) {
+  const auto best = BestCells(r);
+  const fs::path rel_base = fs::relative(folder, out_dir);
+  auto rel = [&](const std::string& f) { return (rel_base / f).lexically_normal().generic_string(); };
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
+    << Esc(r.title) << "</title>\n<style>\n" << kCss << "\n</style>\n</head>\n<body>\n";
+  o << "<h1>" << Esc(r.title) << "</h1>\n";
+  if (!r.description.empty()) o << "<p class=\"description\">" << Esc(r.description) << "</p>\n";
+  o << "<h2>What was compared and how</h2>\n<dl class=\"facts\">\n";
+  o << "<dt>Folder kind</dt><dd>" << Esc(r.kind) << "</dd>\n";
+  for (const auto& [k, v] : r.facts) o << "<dt>" << Esc(k) << "</dt><dd>" << Esc(v) << "</dd>\n";
+  o << "<dt>Engines</dt><dd>";
+  for (const std::string& e : r.engines) o << Esc(e) << "<br>";
+  o << "</dd>\n<dt>loopbench</dt><dd>" << Esc(r.loopbench_version) << " (results written "
+    << Esc(r.written) << "; report by " << Esc(LoopbenchVersion()) << ")</dd>\n</dl>\n";
+  if (!r.controllers.empty()) {
+    o << "<h2>Controllers</h2>\n<table class=\"controllers\"><tr><th>Controller</th><th>How it "
+         "was obtained</th></tr>\n";
+    for (const auto& [l, h] : r.controllers)
+      o << "<tr><td>" << Esc(l) << "</td><td>" << Esc(h) << "</td></tr>\n";
+    o << "</table>\n";
+  }
+  o << "<h2>" << Esc(r.table_title) << "</h2>\n";
+  if (r.mark_best)
+    o << "<p>Best value per column within each condition (green, bold): the smallest magnitude "
+         "among the runs whose status is ok. Rows whose status is not ok (unstable, not "
+         "settled, diverged, not run, error) are shaded red and never best.</p>\n";
+  o << "<table class=\"metrics\">\n<thead><tr><th>"
+    << (r.kind == "study (sweep)" ? "Value" : "Condition") << "</th><th>"
+    << (r.kind == "study (sweep)" ? "Case" : r.kind == "parity" || r.kind == "run" ? "Run"
+                                                                                    : "Controller")
+    << "</th><th>Status</th>";
+  for (const Column& c : r.columns) o << "<th>" << Esc(HeaderOf(c)) << "</th>";
+  o << "</tr></thead>\n<tbody>\n";
+  for (size_t i = 0; i < r.rows.size(); ++i) {
+    const Row& row = r.rows[i];
+    o << "<tr class=\"run" << (Flagged(row) ? " flag" : "") << "\"><td>" << Esc(row.group)
+      << "</td><td>" << Esc(row.label) << "</td><td class=\"status\">" << Esc(StatusText(row))
+      << "</td>";
+    for (size_t c = 0; c < r.columns.size(); ++c) {
+      const auto& v = row.values[c];
+      o << "<td class=\"num" << (best[i][c] ? " best" : "") << "\">"
+        << (v ? Fmt(*v) : std::string("n/a")) << "</td>";
+    }
+    o << "</tr>\n";
+  }
+  o << "</tbody>\n</table>\n";
+  if (!r.verdicts.empty()) {
+    o << "<h2>Verdicts</h2>\n<ul class=\"verdicts\">\n";
+    for (const std::string& v : r.verdicts) o << "<li>" << Esc(v) << "</li>\n";
+    o << "</ul>\n";
+  }
+  if (!r.svgs.empty()) {
+    o << "<h2>Responses</h2>\n";
+    for (size_t k = 0; k < r.svgs.size(); ++k) {
+      const std::string text = Slurp(folder / r.svgs[k].second);
+      const std::string svg = InlineSvg(text, "p" + std::to_string(k) + "-");
+      if (svg.empty()) continue;
+      o << "<figure class=\"plot\">\n" << svg << "\n<figcaption>" << Esc(r.svgs[k].first)
+        << " (<a href=\"" << Esc(rel(r.svgs[k].second)) << "\">" << Esc(r.svgs[k].second)
+        << "</a>)</figcaption>\n</figure>\n";
+    }
+  }
+  if (r.mark_best && !r.rows.empty()) {
+    std::vector<std::string> groups, labels;
+    for (const Row& row : r.rows) {
+      Unique(groups, row.group);
+      Unique(labels, row.label);
+    }
+    o << "<h2>Metrics across conditions</h2>\n";
+    for (size_t c = 0; c < r.columns.size(); ++c)
+      o << "<figure class=\"bar\">\n" << BarChart(r, c, groups, labels) << "\n</figure>\n";
+  }
+  if (!r.videos.empty()) {
+    o << "<h2>Videos</h2>\n";
+    for (const auto& [caption, file] : r.videos)
+      o << "<figure class=\"video\"><video controls preload=\"none\" src=\"" << Esc(rel(file))
+        << "\"></video><figcaption>" << Esc(caption) << " (" << Esc(file)
+        << ")</figcaption></figure>\n";
+  }
+  o << "</body>\n</html>\n";
+  return o.str();
+}
+
+std::string Markdown(const Report& r, const fs::path& folder, const fs::path& out_dir) {
+  const auto best = BestCells(r);
+  const fs::path rel_base = fs::relative(folder, out_dir);
+  auto rel = [&](const std::string& f) { return (rel_base / f).lexically_normal().generic_string(); };
+  std::ostringstream o;
+  o << "# " << r.title << "\n\n";
+  if (!r.description.empty()) o << r.description << "\n\n";
+  o << "## What was compared and how\n\n- Folder kind: " << r.kind << "\n";
+  for (const auto& [k, v] : r.facts) o << "- " << k << ": " << v << "\n";
+  for (const std::string& e : r.engines) o << "- Engine: " << e << "\n";
+  o << "- loopbench: " << r.loopbench_version << " (results written " << r.written << ")\n\n";
+  if (!r.controllers.empty()) {
+    o << "## Controllers\n\n| Controller | How it was obtained |\n|---|---|\n";
+    for (const auto& [l, h] : r.controllers) o << "| " << MdEsc(l) << " | " << MdEsc(h) << " |\n";
+    o << "\n";
+  }
+  o << "## " << r.table_title << "\n\n";
+  if (r.mark_best)
+    o << "**Bold**: the best value of its column within its condition (smallest magnitude among "
+         "the runs whose status is ok).\n\n";
+  o << "| Condition | Run | Status |";
+  for (const Column& c : r.columns) o << ' ' << MdEsc(HeaderOf(c)) << " |";
+  o << "\n|---|---|---|";
+  for (size_t c = 0; c < r.columns.size(); ++c) o << "---:|";
+  o << "\n";
+  for (size_t i = 0; i < r.rows.size(); ++i) {
+    const Row& row = r.rows[i];
+    o << "| " << MdEsc(row.group) << " | " << MdEsc(row.label) << " | "
+      << (Flagged(row) ? "*" + MdEsc(StatusText(row)) + "*" : "ok") << " |";
+    for (size_t c = 0; c < r.columns.size(); ++c) {
+      const auto& v = row.values[c];
+      const std::string t = v ? Fmt(*v) : "n/a";
+      o << ' ' << (best[i][c] ? "**" + t + "**" : t) << " |";
+    }
+    o << "\n";
+  }
+  o << "\n";
+  if (!r.verdicts.empty()) {
+    o << "## Verdicts\n\n";
+    for (const std::string& v : r.verdicts) o << "- " << v << "\n";
+    o << "\n";
+  }
+  if (!r.svgs.empty()) {
+    o << "## Responses\n\n";
+    for (const auto& [caption, file] : r.svgs) o << "![" << caption << "](" << rel(file) << ")\n\n";
+  }
+  if (!r.videos.empty()) {
+    o << "## Videos\n\n";
+    for (const auto& [caption, file] : r.videos)
+      o << "- [" << caption << "](" << rel(file) << ")\n";
+  }
+  return o.str();
+}
+
+/// Writes `text` to `path` through a temporary name in the same folder and a rename.
+void WriteAtomically(const fs::path& path, const std::string& text) {
+  const fs::path tmp = path.string() + ".tmp-" + std::to_string(getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw ConfigError(path.string() + ": cannot be written");
+    out << text;
+    out.close();
+    if (!out) {
+      fs::remove(tmp);
+      throw ConfigError(path.string() + ": cannot be written (disk full?)");
+    }
+  }
+  fs::rename(tmp, path);
+}
+
+}  // namespace
+
+int ReportCommand(const ReportArgs& args) {
+  const fs::path folder = fs::path(args.folder);
+  if (!fs::is_directory(folder))
+    throw ConfigError(args.folder + ": not a folder; loopbench report takes " + kKinds);
+  Report r;
+  if (fs::exists(folder / "study.json") || fs::exists(folder / "study.toml") ||
+      fs::exists(folder / "table.csv")) {
+    ReadStudy(folder, r);  // A study folder without a readable study.json names that file.
+  } else if (fs::exists(folder / "parity.json")) {
+    ReadParity(folder, r);
+  } else if (fs::exists(folder / "summary.json") || fs::exists(folder / "signals.csv")) {
+    ReadRun(folder, r);
+  } else {
+    throw ConfigError(args.folder + ": not a folder loopbench report knows (none of study.json, "
+                      "parity.json, summary.json in it); it takes " + kKinds);
+  }
+  const fs::path out_dir = args.out_dir.empty() ? folder : fs::path(args.out_dir);
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (!fs::is_directory(out_dir)) throw ConfigError(out_dir.string() + ": cannot create the folder");
+  WriteAtomically(out_dir / "report.md", Markdown(r, folder, out_dir));
+  WriteAtomically(out_dir / "report.html", Html(r, folder, out_dir));
+  std::printf("report: %s, %s (%zu rows, %zu plots, %zu videos)\n",
+              (out_dir / "report.html").string().c_str(), (out_dir / "report.md").string().c_str(),
+              r.rows.size(), r.svgs.size(), r.videos.size());
+  return 0;
+}
+
+}  // namespace lb
