@@ -1,0 +1,352 @@
+// `loopbench report` (bench/app/report_command.cc, README "Reports"), tested as a person would
+// look at it: a reduced metrics study on the mass-spring cart (two steps x two controllers, a
+// video per step) is run and reported, and report.html is opened in headless Chromium: the DOM
+// it builds has one table row per run, the best cells the study's own numbers say, one inline
+// SVG per plot the study wrote plus one bar chart per metric, one <video> per MP4; the browser
+// logs no console error (and a page with a script error shows that it would); a 1280x2000
+// screenshot is not blank. Chromium is a package bench/quickstart installs: without it the
+// test fails. Also: the step and sweep layouts, a run folder, a parity folder, and the exit-2
+// errors (unknown folder kind, missing and corrupt study.json) that leave no report behind.
+
+#include <png.h>
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::string kSource = LB_SOURCE_DIR;
+const std::string kBinary = std::string(LB_BINARY_DIR) + "/loopbench";
+const std::string kPidStep = kSource + "/bench/scenarios/mass_spring_pid_step.toml";
+
+fs::path Fresh(const std::string& name) {
+  const fs::path p = fs::path(LB_BINARY_DIR) / "tests_tmp" / "report_html" / name;
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void Write(const fs::path& p, const std::string& text) {
+  std::ofstream out(p, std::ios::binary);
+  out << text;
+  REQUIRE(out.good());
+}
+
+/// Runs `command` through the shell, stdout to `out`, stderr to `err`; the exit status.
+int Shell(const std::string& command, const fs::path& out, const fs::path& err) {
+  const std::string full = command + " >'" + out.string() + "' 2>'" + err.string() + "'";
+  const int s = std::system(full.c_str());
+  return WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+}
+
+struct Cli {
+  int code;
+  std::string out;  ///< stdout and stderr.
+};
+
+Cli Loopbench(const std::string& args, const fs::path& dir) {
+  const int code = Shell(kBinary + " " + args, dir / "cli.out", dir / "cli.err");
+  return {code, Slurp(dir / "cli.out") + Slurp(dir / "cli.err")};
+}
+
+size_t Count(const std::string& text, const std::string& what) {
+  size_t n = 0;
+  for (size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+  return n;
+}
+
+bool HaveChromium() { return std::system("command -v chromium >/dev/null 2>&1") == 0; }
+
+const std::string kChromium =
+    "chromium --headless --no-sandbox --disable-gpu --enable-logging=stderr --v=0 ";
+
+/// Chromium's console messages in its stderr log ("INFO:CONSOLE:...", "Uncaught ...").
+std::vector<std::string> ConsoleLines(const std::string& log) {
+  std::vector<std::string> lines;
+  std::istringstream in(log);
+  std::string line;
+  while (std::getline(in, line))
+    if (line.find("CONSOLE") != std::string::npos || line.find("Uncaught") != std::string::npos)
+      lines.push_back(line);
+  return lines;
+}
+
+/// The fraction of pixels of an RGB(A) PNG that are not near white, and the number of distinct
+/// colours (8 bits per channel).
+std::pair<double, size_t> InkOf(const fs::path& png_path) {
+  FILE* f = std::fopen(png_path.c_str(), "rb");
+  REQUIRE(f != nullptr);
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png_create_info_struct(png);
+  REQUIRE((png && info));
+  if (setjmp(png_jmpbuf(png))) {
+    std::fclose(f);
+    FAIL("libpng could not decode " << png_path);
+  }
+  png_init_io(png, f);
+  png_read_info(png, info);
+  png_set_strip_16(png);
+  png_set_palette_to_rgb(png);
+  png_set_gray_to_rgb(png);
+  png_set_strip_alpha(png);
+  png_read_update_info(png, info);
+  const png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
+  const size_t stride = png_get_rowbytes(png, info);
+  std::vector<png_byte> data(stride * h);
+  std::vector<png_bytep> rows(h);
+  for (png_uint_32 y = 0; y < h; ++y) rows[y] = data.data() + y * stride;
+  png_read_image(png, rows.data());
+  png_destroy_read_struct(&png, &info, nullptr);
+  std::fclose(f);
+  size_t ink = 0;
+  std::map<unsigned, int> colours;
+  for (png_uint_32 y = 0; y < h; ++y)
+    for (png_uint_32 x = 0; x < w; ++x) {
+      const png_byte* p = rows[y] + 3 * x;
+      if (p[0] < 230 || p[1] < 230 || p[2] < 230) ++ink;
+      colours[(p[0] << 16) | (p[1] << 8) | p[2]]++;
+    }
+  return {static_cast<double>(ink) / (static_cast<double>(w) * h), colours.size()};
+}
+
+const char kStiff[] =
+    "[controller]\ntype = \"pid\"\nperiod = 1e-3\n[controller.params]\nk = 800.0\nti = 0.5\n"
+    "td = 0.05\n";
+
+/// The reduced metrics study: one case (1 s, small videos), two steps, two controllers.
+fs::path RunMetricsStudy(const fs::path& dir) {
+  Write(dir / "stiff.toml", kStiff);
+  Write(dir / "ms.toml", R"(name = "ms"
+description = "mass-spring cart: the scenario's PID against a stiffer one"
+layout = "metrics"
+metrics = ["cart.iae", "cart.u_peak", "cart.overshoot"]
+baseline = "own"
+plot_channels = ["x/cart/position", "u/cart/force"]
+render = true
+[[cases]]
+label = "short"
+scenario = ")" + kPidStep + R"("
+set = ["duration=1.0", "render.size=[320,240]", "render.fps=10"]
+[[controllers]]
+label = "own"
+tune = "scenario"
+[[controllers]]
+label = "stiff"
+tune = "given"
+controller = "stiff.toml"
+[[axes]]
+key = 'references."r/cart/position".final'
+values = [0.02, 0.04]
+title = "Step"
+)");
+  const Cli study = Loopbench("study '" + (dir / "ms.toml").string() + "' --jobs 2 --out '" +
+                                  (dir / "out").string() + "'",
+                              dir);
+  INFO(study.out);
+  REQUIRE(study.code == 0);
+  return dir / "out" / "ms";
+}
+
+TEST_CASE("report: a metrics study's page in headless Chromium", "[report_html]") {
+  REQUIRE(HaveChromium());  // bench/quickstart installs the chromium package
+  const fs::path dir = Fresh("metrics");
+  const fs::path study = RunMetricsStudy(dir);
+  const Cli report = Loopbench("report '" + study.string() + "'", dir);
+  INFO(report.out);
+  REQUIRE(report.code == 0);
+  REQUIRE(fs::exists(study / "report.html"));
+  REQUIRE(fs::exists(study / "report.md"));
+  const json j = json::parse(Slurp(study / "study.json"));
+  const size_t runs = j["runs"].size();
+  REQUIRE(runs == 4);
+  size_t svg_files = 0, videos = 0;
+  for (const auto& e : fs::directory_iterator(study / "plots"))
+    svg_files += e.path().extension() == ".svg";
+  for (const auto& e : fs::directory_iterator(study / "videos"))
+    videos += e.path().extension() == ".mp4";
+  REQUIRE(svg_files == 4);  // 2 conditions x 2 plot channels
+  REQUIRE(videos == 2);
+
+  // Self-contained: no script, no external reference but the videos and the plots' links.
+  const std::string html = Slurp(study / "report.html");
+  CHECK(html.find("<script") == std::string::npos);
+  CHECK(html.find("http://") == html.find("http://www.w3.org"));  // only SVG namespaces
+  CHECK(html.find("https://") == std::string::npos);
+  CHECK(html.find("<?xml") == std::string::npos);
+
+  // The DOM as the browser built it.
+  const fs::path url = fs::absolute(study / "report.html");
+  REQUIRE(Shell(kChromium + "--dump-dom 'file://" + url.string() + "'", dir / "dom.html",
+                dir / "dom.log") == 0);
+  const std::string dom = Slurp(dir / "dom.html");
+  const std::string log = Slurp(dir / "dom.log");
+  REQUIRE(dom.find("Study ms") != std::string::npos);
+  CHECK(Count(dom, "<tr class=\"run") == runs);
+  CHECK(Count(dom, "<figure class=\"plot\">") == svg_files);
+  CHECK(Count(dom, "<figure class=\"bar\">") == j["metrics"].size());
+  CHECK(Count(dom, "<svg") == svg_files + j["metrics"].size());
+  CHECK(Count(dom, "<video") == videos);
+  for (const json& v : j["videos"]) CHECK(dom.find("src=\"" + v["file"].get<std::string>() + "\"") != std::string::npos);
+  // Inlined plots keep unique ids: no id is defined twice in the page.
+  std::map<std::string, int> ids;
+  const std::regex id_re("\\bid=\"([^\"]+)\"");
+  for (auto it = std::sregex_iterator(dom.begin(), dom.end(), id_re); it != std::sregex_iterator();
+       ++it)
+    ids[(*it)[1]]++;
+  CHECK_FALSE(ids.empty());
+  for (const auto& [id, n] : ids) {
+    INFO(id);
+    CHECK(n == 1);
+  }
+  // The best cells are the smallest magnitudes per condition, from study.json's numbers: each
+  // row's cells in order, "best" where the row's value is its condition's minimum.
+  const std::regex row_re("<tr class=\"run[^\"]*\">(.*?)</tr>");
+  const std::regex cell_re("<td class=\"num( best)?\">([^<]*)</td>");
+  size_t k = 0;
+  for (auto it = std::sregex_iterator(dom.begin(), dom.end(), row_re);
+       it != std::sregex_iterator(); ++it, ++k) {
+    REQUIRE(k < runs);
+    const json& run = j["runs"][k];
+    const std::string row = (*it)[1];
+    size_t m = 0;
+    for (auto c = std::sregex_iterator(row.begin(), row.end(), cell_re);
+         c != std::sregex_iterator(); ++c, ++m) {
+      REQUIRE(m < j["metrics"].size());
+      const std::string name = j["metrics"][m]["name"];
+      double lowest = INFINITY;
+      for (const json& other : j["runs"])
+        if (other["condition"] == run["condition"])
+          lowest = std::min(lowest, std::fabs(other["metrics"][name].get<double>()));
+      const double v = run["metrics"][name];
+      INFO(run["condition"] << " " << run["controller"] << " " << name);
+      CHECK(std::stod((*c)[2].str()) == Approx(v).epsilon(1e-3));
+      CHECK((*c)[1].matched == (std::fabs(v) == lowest));
+    }
+    CHECK(m == j["metrics"].size());
+  }
+  CHECK(k == runs);
+  // No console error; the check finds one in a page that has one.
+  CHECK(ConsoleLines(log).empty());
+  Write(dir / "bad.html", "<!DOCTYPE html><html><body><p>x</p><script>no_such_function();"
+                          "</script></body></html>");
+  Shell(kChromium + "--dump-dom 'file://" + fs::absolute(dir / "bad.html").string() + "'",
+        dir / "bad.out", dir / "bad.log");
+  CHECK_FALSE(ConsoleLines(Slurp(dir / "bad.log")).empty());
+
+  // The screenshot shows a page: text, tables and plots, not a blank sheet.
+  REQUIRE(Shell(kChromium + "--screenshot='" + (dir / "shot.png").string() +
+                    "' --window-size=1280,2000 'file://" + url.string() + "'",
+                dir / "shot.out", dir / "shot.log") == 0);
+  const auto [ink, colours] = InkOf(dir / "shot.png");
+  INFO("ink " << ink << ", colours " << colours);
+  CHECK(ink > 0.02);
+  CHECK(colours > 50);
+
+  // report.md: the same rows, the best value in bold, the videos linked.
+  const std::string md = Slurp(study / "report.md");
+  CHECK(Count(md, "\n| short__0.0") == runs);
+  CHECK(Count(md, "**") >= 2 * 3);
+  CHECK(Count(md, "](videos/") == videos);
+}
+
+TEST_CASE("report: step and sweep layouts, a run folder and a parity folder", "[report_html]") {
+  const fs::path dir = Fresh("layouts");
+  Write(dir / "stiff.toml", kStiff);
+  Write(dir / "st.toml", "name = \"st\"\nscenario = \"" + kPidStep +
+                             "\"\nreference = \"r/cart/position\"\n[[controllers]]\nlabel = "
+                             "\"own\"\ntune = \"scenario\"\n[[controllers]]\nlabel = \"stiff\"\n"
+                             "tune = \"given\"\ncontroller = \"stiff.toml\"\n[[axes]]\nkey = "
+                             "'references.\"r/cart/position\".final'\nvalues = [0.02, 0.04]\n");
+  Write(dir / "sw.toml", "name = \"sw\"\nlayout = \"sweep\"\nscenario = \"" + kPidStep +
+                             "\"\nmetrics = [\"cart.iae\"]\n[sweep]\nkey = "
+                             "\"controller.params.k\"\nvalues = [100, 400, 800]\n[[cases]]\n"
+                             "label = \"enc\"\n[[cases]]\nlabel = \"exact\"\nset = "
+                             "[\"model.params.encoder_counts=0\"]\n");
+  const std::string out = (dir / "out").string();
+  for (const std::string s : {"st", "sw"}) {
+    const Cli c = Loopbench("study '" + (dir / (s + ".toml")).string() + "' --out '" + out + "'", dir);
+    INFO(c.out);
+    REQUIRE(c.code == 0);
+    const Cli r = Loopbench("report '" + out + "/" + s + "' --out '" + out + "/rep_" + s + "'", dir);
+    INFO(r.out);
+    REQUIRE(r.code == 0);
+    const std::string html = Slurp(dir / "out" / ("rep_" + s) / "report.html");
+    const json j = json::parse(Slurp(dir / "out" / s / "study.json"));
+    CHECK(Count(html, "<tr class=\"run") == j["runs"].size());
+    // --out elsewhere: the links lead back into the study folder.
+    CHECK(html.find("href=\"../" + s + "/plots/") != std::string::npos);
+  }
+  // The step layout marks a not-settled cell and never calls it best.
+  const json st = json::parse(Slurp(dir / "out/st/study.json"));
+  const std::string st_html = Slurp(dir / "out/rep_st/report.html");
+  size_t flagged = 0;
+  for (const json& r : st["runs"]) flagged += r["classification"] != "ok";
+  CHECK(Count(st_html, "<tr class=\"run flag\">") == flagged);
+
+  const Cli run = Loopbench("run '" + kPidStep + "' --engine all --set duration=1.0 --out '" +
+                                out + "/run'",
+                            dir);
+  INFO(run.out);
+  REQUIRE(run.code == 0);
+  const fs::path parity = dir / "out/run/mass_spring_pid_step";
+  REQUIRE(Loopbench("report '" + parity.string() + "'", dir).code == 0);
+  const std::string ph = Slurp(parity / "report.html");
+  CHECK(Count(ph, "<tr class=\"run") == 2);  // bullet and ode against the reference
+  CHECK(ph.find("parity bullet: passed") != std::string::npos);
+  CHECK(ph.find("parity ode: passed") != std::string::npos);
+  REQUIRE(Loopbench("report '" + (parity / "bullet").string() + "'", dir).code == 0);
+  const std::string rh = Slurp(parity / "bullet/report.html");
+  CHECK(Count(rh, "<tr class=\"run") == 1);
+  CHECK(rh.find("Bullet") != std::string::npos);
+}
+
+TEST_CASE("report: an unknown folder, a missing or corrupt study.json exit 2", "[report_html]") {
+  const fs::path dir = Fresh("errors");
+  fs::create_directories(dir / "empty");
+  Cli c = Loopbench("report '" + (dir / "empty").string() + "'", dir);
+  CHECK(c.code == 2);
+  CHECK_THAT(c.out, Catch::Contains((dir / "empty").string()) &&
+                        Catch::Contains("study folder") && Catch::Contains("run folder"));
+  CHECK_FALSE(fs::exists(dir / "empty/report.html"));
+
+  fs::create_directories(dir / "nojson");
+  Write(dir / "nojson/table.csv", "condition\n");
+  c = Loopbench("report '" + (dir / "nojson").string() + "'", dir);
+  CHECK(c.code == 2);
+  CHECK_THAT(c.out, Catch::Contains((dir / "nojson/study.json").string()) &&
+                        Catch::Contains("missing"));
+  CHECK_FALSE(fs::exists(dir / "nojson/report.html"));
+
+  fs::create_directories(dir / "corrupt");
+  Write(dir / "corrupt/study.json", "{\"study\": \"x\", \"runs\": [");
+  c = Loopbench("report '" + (dir / "corrupt").string() + "'", dir);
+  CHECK(c.code == 2);
+  CHECK_THAT(c.out, Catch::Contains((dir / "corrupt/study.json").string()) &&
+                        Catch::Contains("corrupt"));
+  CHECK_FALSE(fs::exists(dir / "corrupt/report.html"));
+  for (const auto& e : fs::directory_iterator(dir / "corrupt"))
+    CHECK(e.path().filename() == "study.json");  // no temporary left behind
+}
+
+}  // namespace
