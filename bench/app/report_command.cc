@@ -358,18 +358,20 @@ void ReadParity(const fs::path& dir, Report& r) {
 
 /// best[i][c]: row i holds the best value of column c in its group: the smallest magnitude
 /// among the rows of the group whose status is "ok" and whose value is defined, when the group
-/// has at least two such rows (ties are all best).
+/// has at least two rows (ties are all best; a lone ok row among unstable ones is best).
 std::vector<std::vector<bool>> BestCells(const Report& r) {
   std::vector<std::vector<bool>> best(r.rows.size(), std::vector<bool>(r.columns.size(), false));
   if (!r.mark_best) return best;
   for (size_t c = 0; c < r.columns.size(); ++c) {
     std::map<std::string, std::vector<size_t>> groups;
+    std::map<std::string, size_t> group_size;
     for (size_t i = 0; i < r.rows.size(); ++i) {
       const auto& v = r.rows[i].values[c];
+      ++group_size[r.rows[i].group];
       if (r.rows[i].status == "ok" && v && std::isfinite(*v)) groups[r.rows[i].group].push_back(i);
     }
     for (const auto& [g, idx] : groups) {
-      if (idx.size() < 2) continue;
+      if (group_size[g] < 2) continue;
       double m = INFINITY;
       for (size_t i : idx) m = std::min(m, std::fabs(*r.rows[i].values[c]));
       for (size_t i : idx) best[i][c] = std::fabs(*r.rows[i].values[c]) == m;
@@ -466,7 +468,8 @@ std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& 
         << (Flagged(row) ? " fill-opacity=\"0.35\" stroke=\"#000\" stroke-dasharray=\"3 2\"" : "")
         << "><title>" << Esc(row.group + ", " + row.label + ": " + Fmt(*v) + " " + col.unit +
                              (Flagged(row) ? " (" + row.status + ")" : ""))
-        << "</title></rect>";
+        << "</title></rect><text x=\"" << x + bw * 0.45 << "\" y=\"" << (*v >= 0 ? y0 - 3 : y1 + 11)
+        << "\" text-anchor=\"middle\" font-size=\"10\">" << Fmt(*v) << "</text>";
     }
     o << "<text x=\"" << left + g * gw + gw / 2 << "\" y=\"" << H - bottom + 16
       << "\" text-anchor=\"middle\" font-size=\"11\">" << Esc(groups[g]) << "</text>\n";

@@ -303,6 +303,10 @@ TEST_CASE("report: step and sweep layouts, a run folder and a parity folder", "[
   size_t flagged = 0;
   for (const json& r : st["runs"]) flagged += r["classification"] != "ok";
   CHECK(Count(st_html, "<tr class=\"run flag\">") == flagged);
+  const std::regex flag_row("<tr class=\"run flag\">(.*?)</tr>");
+  for (auto it = std::sregex_iterator(st_html.begin(), st_html.end(), flag_row);
+       it != std::sregex_iterator(); ++it)
+    CHECK((*it)[1].str().find("best") == std::string::npos);
 
   const Cli run = Loopbench("run '" + kPidStep + "' --engine all --set duration=1.0 --out '" +
                                 out + "/run'",
