@@ -41,18 +41,18 @@ struct Column {
 
 /// One table row: a run (condition × controller, value × case, or an engine).
 struct Row {
-  std::string group;  ///< Best values are chosen among the rows of one group.
-  std::string label;  ///< Controller, case or engine.
+  std::string group;   ///< Best values are chosen among the rows of one group.
+  std::string label;   ///< Controller, case or engine.
   std::string status;  ///< ok, unstable, not settled, diverged, not run, error: ...
   std::vector<std::optional<double>> values;  ///< One per column, display unit; empty = n/a.
-  std::string folder;                          ///< The run folder, relative to the report.
+  std::string folder;                         ///< The run folder, relative to the report.
 };
 
 /// Everything the page shows, read from the folder.
 struct Report {
   std::string kind;  ///< "study (step)", "study (metrics)", "study (sweep)", "run", "parity".
   std::string title, description;
-  std::vector<std::pair<std::string, std::string>> facts;  ///< "what was compared and how".
+  std::vector<std::pair<std::string, std::string>> facts;        ///< "what was compared and how".
   std::vector<std::pair<std::string, std::string>> controllers;  ///< label, how obtained.
   std::set<std::string> engines;
   std::string loopbench_version;
@@ -61,9 +61,9 @@ struct Report {
   std::vector<Column> columns;
   std::vector<Row> rows;
   bool mark_best = true;
-  std::vector<std::string> verdicts;                         ///< Parity or study verdict lines.
-  std::vector<std::pair<std::string, std::string>> svgs;     ///< caption, file (relative).
-  std::vector<std::pair<std::string, std::string>> videos;   ///< caption, file (relative).
+  std::vector<std::string> verdicts;                        ///< Parity or study verdict lines.
+  std::vector<std::pair<std::string, std::string>> svgs;    ///< caption, file (relative).
+  std::vector<std::pair<std::string, std::string>> videos;  ///< caption, file (relative).
 };
 
 const char kKinds[] =
@@ -125,11 +125,20 @@ std::string Esc(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -169,7 +178,8 @@ void AddEngine(const fs::path& run_dir, Report& r) {
 // ---- Reading the folder kinds ------------------------------------------------------------
 
 void ReadStudy(const fs::path& dir, Report& r) {
-  const json j = ReadJsonFile(dir / "study.json", "the study's results, written by loopbench study");
+  const json j =
+      ReadJsonFile(dir / "study.json", "the study's results, written by loopbench study");
   const std::string layout = j.contains("layout") ? Str(j, "layout") : "step";
   if (layout != "step" && layout != "metrics" && layout != "sweep")
     throw ConfigError((dir / "study.json").string() + ": layout \"" + layout +
@@ -195,7 +205,8 @@ void ReadStudy(const fs::path& dir, Report& r) {
       const json& shown = a.contains("labels") && !a["labels"].empty() ? a["labels"] : a["values"];
       if (shown.is_array())
         for (const json& l : shown)
-          labels += (labels.empty() ? "" : ", ") + (l.is_string() ? l.get<std::string>() : l.dump());
+          labels +=
+              (labels.empty() ? "" : ", ") + (l.is_string() ? l.get<std::string>() : l.dump());
       const std::string title = Str(a, "title");
       r.facts.push_back({"Axis " + (title.empty() ? "" : title + ": ") + Str(a, "key"), labels});
     }
@@ -266,7 +277,8 @@ void ReadStudy(const fs::path& dir, Report& r) {
 /// Columns = every metric of the summaries, in order of first appearance.
 void AddSummaryRow(const fs::path& run_dir, const std::string& rel, const std::string& label,
                    Report& r) {
-  const json s = ReadJsonFile(run_dir / "summary.json", "the run's summary, written by loopbench run");
+  const json s =
+      ReadJsonFile(run_dir / "summary.json", "the run's summary, written by loopbench run");
   if (r.loopbench_version.empty()) r.loopbench_version = Str(s, "loopbench_version");
   if (r.written.empty()) r.written = FileDateUtc(run_dir / "summary.json");
   if (!Str(s, "engine").empty()) r.engines.insert(Str(s, "engine"));
@@ -337,10 +349,10 @@ void ReadParity(const fs::path& dir, Report& r) {
       const std::string ch = ct.key();
       const json& c = ct.value();
       if (c.is_object() && !c.value("passed", true))
-      if (!c.value("passed", true))
-        failed += (failed.empty() ? "" : ", ") + ch + " (max excursion " +
-                  Fmt(Num(c, "max_excursion").value_or(NAN)) + " > " +
-                  Fmt(Num(c, "tolerance").value_or(NAN)) + " " + Str(c, "unit") + ")";
+        if (!c.value("passed", true))
+          failed += (failed.empty() ? "" : ", ") + ch + " (max excursion " +
+                    Fmt(Num(c, "max_excursion").value_or(NAN)) + " > " +
+                    Fmt(Num(c, "tolerance").value_or(NAN)) + " " + Str(c, "unit") + ")";
     }
     r.verdicts.push_back("parity " + name + ": " +
                          (e.value("passed", false) ? "passed" : "FAILED: " + failed));
@@ -351,7 +363,8 @@ void ReadParity(const fs::path& dir, Report& r) {
   r.mark_best = false;
   r.table_title = "Metrics per engine";
   for (const Row& row : r.rows) AddRunMedia(dir / row.folder, row.folder + "/", row.label, r);
-  if (fs::exists(dir / "parity.mp4")) r.videos.insert(r.videos.begin(), {"engines side by side", "parity.mp4"});
+  if (fs::exists(dir / "parity.mp4"))
+    r.videos.insert(r.videos.begin(), {"engines side by side", "parity.mp4"});
 }
 
 // ---- Best values -------------------------------------------------------------------------
@@ -438,8 +451,8 @@ std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& 
   std::ostringstream o;
   o << "<svg class=\"bars\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << W << ' ' << H
     << "\" role=\"img\" aria-label=\"" << Esc(axis) << "\">\n";
-  o << "<text x=\"" << W / 2 << "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\">"
-    << Esc(axis) << "</text>\n";
+  o << "<text x=\"" << W / 2 << "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\">" << Esc(axis)
+    << "</text>\n";
   for (double t : ticks) {
     o << "<line x1=\"" << left << "\" x2=\"" << W - right << "\" y1=\"" << y(t) << "\" y2=\""
       << y(t) << "\" stroke=\"#ddd\"/>";
@@ -466,18 +479,19 @@ std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& 
       o << "<rect x=\"" << x << "\" y=\"" << y0 << "\" width=\"" << bw * 0.9 << "\" height=\""
         << std::max(0.5, y1 - y0) << "\" fill=\"" << kColours[k % 8] << "\""
         << (Flagged(row) ? " fill-opacity=\"0.35\" stroke=\"#000\" stroke-dasharray=\"3 2\"" : "")
-        << "><title>" << Esc(row.group + ", " + row.label + ": " + Fmt(*v) + " " + col.unit +
-                             (Flagged(row) ? " (" + row.status + ")" : ""))
+        << "><title>"
+        << Esc(row.group + ", " + row.label + ": " + Fmt(*v) + " " + col.unit +
+               (Flagged(row) ? " (" + row.status + ")" : ""))
         << "</title></rect><text x=\"" << x + bw * 0.45 << "\" y=\"" << (*v >= 0 ? y0 - 3 : y1 + 11)
         << "\" text-anchor=\"middle\" font-size=\"10\">" << Fmt(*v) << "</text>";
     }
     o << "<text x=\"" << left + g * gw + gw / 2 << "\" y=\"" << H - bottom + 16
       << "\" text-anchor=\"middle\" font-size=\"11\">" << Esc(groups[g]) << "</text>\n";
   }
-  o << "<line x1=\"" << left << "\" x2=\"" << W - right << "\" y1=\"" << y(0) << "\" y2=\""
-    << y(0) << "\" stroke=\"#000\"/>";
-  o << "<line x1=\"" << left << "\" x2=\"" << left << "\" y1=\"" << top << "\" y2=\""
-    << H - bottom << "\" stroke=\"#000\"/>\n";
+  o << "<line x1=\"" << left << "\" x2=\"" << W - right << "\" y1=\"" << y(0) << "\" y2=\"" << y(0)
+    << "\" stroke=\"#000\"/>";
+  o << "<line x1=\"" << left << "\" x2=\"" << left << "\" y1=\"" << top << "\" y2=\"" << H - bottom
+    << "\" stroke=\"#000\"/>\n";
   for (size_t k = 0; k < labels.size(); ++k) {
     const double lx = left + k * 110;
     o << "<rect x=\"" << lx << "\" y=\"" << H - 22 << "\" width=\"12\" height=\"12\" fill=\""
@@ -510,10 +524,13 @@ void Unique(std::vector<std::string>& v, const std::string& s) {
 std::string Html(const Report& r, const fs::path& folder, const fs::path& out_dir) {
   const auto best = BestCells(r);
   const fs::path rel_base = fs::relative(folder, out_dir);
-  auto rel = [&](const std::string& f) { return (rel_base / f).lexically_normal().generic_string(); };
+  auto rel = [&](const std::string& f) {
+    return (rel_base / f).lexically_normal().generic_string();
+  };
   std::ostringstream o;
   o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
-    << Esc(r.title) << "</title>\n<style>\n" << kCss << "\n</style>\n</head>\n<body>\n";
+    << Esc(r.title) << "</title>\n<style>\n"
+    << kCss << "\n</style>\n</head>\n<body>\n";
   o << "<h1>" << Esc(r.title) << "</h1>\n";
   if (!r.description.empty()) o << "<p class=\"description\">" << Esc(r.description) << "</p>\n";
   o << "<h2>What was compared and how</h2>\n<dl class=\"facts\">\n";
@@ -537,8 +554,9 @@ std::string Html(const Report& r, const fs::path& folder, const fs::path& out_di
          "settled, diverged, not run, error) are shaded red and never best.</p>\n";
   o << "<table class=\"metrics\">\n<thead><tr><th>"
     << (r.kind == "study (sweep)" ? "Value" : "Condition") << "</th><th>"
-    << (r.kind == "study (sweep)" ? "Case" : r.kind == "parity" || r.kind == "run" ? "Run"
-                                                                                    : "Controller")
+    << (r.kind == "study (sweep)"               ? "Case"
+        : r.kind == "parity" || r.kind == "run" ? "Run"
+                                                : "Controller")
     << "</th><th>Status</th>";
   for (const Column& c : r.columns) o << "<th>" << Esc(HeaderOf(c)) << "</th>";
   o << "</tr></thead>\n<tbody>\n";
@@ -566,8 +584,9 @@ std::string Html(const Report& r, const fs::path& folder, const fs::path& out_di
       const std::string text = Slurp(folder / r.svgs[k].second);
       const std::string svg = InlineSvg(text, "p" + std::to_string(k) + "-");
       if (svg.empty()) continue;
-      o << "<figure class=\"plot\">\n" << svg << "\n<figcaption>" << Esc(r.svgs[k].first)
-        << " (<a href=\"" << Esc(rel(r.svgs[k].second)) << "\">" << Esc(r.svgs[k].second)
+      o << "<figure class=\"plot\">\n"
+        << svg << "\n<figcaption>" << Esc(r.svgs[k].first) << " (<a href=\""
+        << Esc(rel(r.svgs[k].second)) << "\">" << Esc(r.svgs[k].second)
         << "</a>)</figcaption>\n</figure>\n";
     }
   }
@@ -595,7 +614,9 @@ std::string Html(const Report& r, const fs::path& folder, const fs::path& out_di
 std::string Markdown(const Report& r, const fs::path& folder, const fs::path& out_dir) {
   const auto best = BestCells(r);
   const fs::path rel_base = fs::relative(folder, out_dir);
-  auto rel = [&](const std::string& f) { return (rel_base / f).lexically_normal().generic_string(); };
+  auto rel = [&](const std::string& f) {
+    return (rel_base / f).lexically_normal().generic_string();
+  };
   std::ostringstream o;
   o << "# " << r.title << "\n\n";
   if (!r.description.empty()) o << r.description << "\n\n";
@@ -677,13 +698,16 @@ int ReportCommand(const ReportArgs& args) {
   } else if (fs::exists(folder / "summary.json") || fs::exists(folder / "signals.csv")) {
     ReadRun(folder, r);
   } else {
-    throw ConfigError(args.folder + ": not a folder loopbench report knows (none of study.json, "
-                      "parity.json, summary.json in it); it takes " + kKinds);
+    throw ConfigError(args.folder +
+                      ": not a folder loopbench report knows (none of study.json, "
+                      "parity.json, summary.json in it); it takes " +
+                      kKinds);
   }
   const fs::path out_dir = args.out_dir.empty() ? folder : fs::path(args.out_dir);
   std::error_code ec;
   fs::create_directories(out_dir, ec);
-  if (!fs::is_directory(out_dir)) throw ConfigError(out_dir.string() + ": cannot create the folder");
+  if (!fs::is_directory(out_dir))
+    throw ConfigError(out_dir.string() + ": cannot create the folder");
   WriteAtomically(out_dir / "report.md", Markdown(r, folder, out_dir));
   WriteAtomically(out_dir / "report.html", Html(r, folder, out_dir));
   std::printf("report: %s, %s (%zu rows, %zu plots, %zu videos)\n",

@@ -160,9 +160,9 @@ key = 'references."r/cart/position".final'
 values = [0.02, 0.04]
 title = "Step"
 )");
-  const Cli study = Loopbench("study '" + (dir / "ms.toml").string() + "' --jobs 2 --out '" +
-                                  (dir / "out").string() + "'",
-                              dir);
+  const Cli study = Loopbench(
+      "study '" + (dir / "ms.toml").string() + "' --jobs 2 --out '" + (dir / "out").string() + "'",
+      dir);
   INFO(study.out);
   REQUIRE(study.code == 0);
   return dir / "out" / "ms";
@@ -207,7 +207,8 @@ TEST_CASE("report: a metrics study's page in headless Chromium", "[report_html]"
   CHECK(Count(dom, "<figure class=\"bar\">") == j["metrics"].size());
   CHECK(Count(dom, "<svg") == svg_files + j["metrics"].size());
   CHECK(Count(dom, "<video") == videos);
-  for (const json& v : j["videos"]) CHECK(dom.find("src=\"" + v["file"].get<std::string>() + "\"") != std::string::npos);
+  for (const json& v : j["videos"])
+    CHECK(dom.find("src=\"" + v["file"].get<std::string>() + "\"") != std::string::npos);
   // Inlined plots keep unique ids: no id is defined twice in the page.
   std::map<std::string, int> ids;
   const std::regex id_re("\\bid=\"([^\"]+)\"");
@@ -224,8 +225,8 @@ TEST_CASE("report: a metrics study's page in headless Chromium", "[report_html]"
   const std::regex row_re("<tr class=\"run[^\"]*\">(.*?)</tr>");
   const std::regex cell_re("<td class=\"num( best)?\">([^<]*)</td>");
   size_t k = 0;
-  for (auto it = std::sregex_iterator(dom.begin(), dom.end(), row_re);
-       it != std::sregex_iterator(); ++it, ++k) {
+  for (auto it = std::sregex_iterator(dom.begin(), dom.end(), row_re); it != std::sregex_iterator();
+       ++it, ++k) {
     REQUIRE(k < runs);
     const json& run = j["runs"][k];
     const std::string row = (*it)[1];
@@ -248,8 +249,9 @@ TEST_CASE("report: a metrics study's page in headless Chromium", "[report_html]"
   CHECK(k == runs);
   // No console error; the check finds one in a page that has one.
   CHECK(ConsoleLines(log).empty());
-  Write(dir / "bad.html", "<!DOCTYPE html><html><body><p>x</p><script>no_such_function();"
-                          "</script></body></html>");
+  Write(dir / "bad.html",
+        "<!DOCTYPE html><html><body><p>x</p><script>no_such_function();"
+        "</script></body></html>");
   Shell(kChromium + "--dump-dom 'file://" + fs::absolute(dir / "bad.html").string() + "'",
         dir / "bad.out", dir / "bad.log");
   CHECK_FALSE(ConsoleLines(Slurp(dir / "bad.log")).empty());
@@ -285,10 +287,12 @@ TEST_CASE("report: step and sweep layouts, a run folder and a parity folder", "[
                              "[\"model.params.encoder_counts=0\"]\n");
   const std::string out = (dir / "out").string();
   for (const std::string s : {"st", "sw"}) {
-    const Cli c = Loopbench("study '" + (dir / (s + ".toml")).string() + "' --out '" + out + "'", dir);
+    const Cli c =
+        Loopbench("study '" + (dir / (s + ".toml")).string() + "' --out '" + out + "'", dir);
     INFO(c.out);
     REQUIRE(c.code == 0);
-    const Cli r = Loopbench("report '" + out + "/" + s + "' --out '" + out + "/rep_" + s + "'", dir);
+    const Cli r =
+        Loopbench("report '" + out + "/" + s + "' --out '" + out + "/rep_" + s + "'", dir);
     INFO(r.out);
     REQUIRE(r.code == 0);
     const std::string html = Slurp(dir / "out" / ("rep_" + s) / "report.html");
@@ -308,9 +312,8 @@ TEST_CASE("report: step and sweep layouts, a run folder and a parity folder", "[
        it != std::sregex_iterator(); ++it)
     CHECK((*it)[1].str().find("best") == std::string::npos);
 
-  const Cli run = Loopbench("run '" + kPidStep + "' --engine all --set duration=1.0 --out '" +
-                                out + "/run'",
-                            dir);
+  const Cli run = Loopbench(
+      "run '" + kPidStep + "' --engine all --set duration=1.0 --out '" + out + "/run'", dir);
   INFO(run.out);
   REQUIRE(run.code == 0);
   const fs::path parity = dir / "out/run/mass_spring_pid_step";
@@ -330,24 +333,24 @@ TEST_CASE("report: an unknown folder, a missing or corrupt study.json exit 2", "
   fs::create_directories(dir / "empty");
   Cli c = Loopbench("report '" + (dir / "empty").string() + "'", dir);
   CHECK(c.code == 2);
-  CHECK_THAT(c.out, Catch::Contains((dir / "empty").string()) &&
-                        Catch::Contains("study folder") && Catch::Contains("run folder"));
+  CHECK_THAT(c.out, Catch::Contains((dir / "empty").string()) && Catch::Contains("study folder") &&
+                        Catch::Contains("run folder"));
   CHECK_FALSE(fs::exists(dir / "empty/report.html"));
 
   fs::create_directories(dir / "nojson");
   Write(dir / "nojson/table.csv", "condition\n");
   c = Loopbench("report '" + (dir / "nojson").string() + "'", dir);
   CHECK(c.code == 2);
-  CHECK_THAT(c.out, Catch::Contains((dir / "nojson/study.json").string()) &&
-                        Catch::Contains("missing"));
+  CHECK_THAT(c.out,
+             Catch::Contains((dir / "nojson/study.json").string()) && Catch::Contains("missing"));
   CHECK_FALSE(fs::exists(dir / "nojson/report.html"));
 
   fs::create_directories(dir / "corrupt");
   Write(dir / "corrupt/study.json", "{\"study\": \"x\", \"runs\": [");
   c = Loopbench("report '" + (dir / "corrupt").string() + "'", dir);
   CHECK(c.code == 2);
-  CHECK_THAT(c.out, Catch::Contains((dir / "corrupt/study.json").string()) &&
-                        Catch::Contains("corrupt"));
+  CHECK_THAT(c.out,
+             Catch::Contains((dir / "corrupt/study.json").string()) && Catch::Contains("corrupt"));
   CHECK_FALSE(fs::exists(dir / "corrupt/report.html"));
   for (const auto& e : fs::directory_iterator(dir / "corrupt"))
     CHECK(e.path().filename() == "study.json");  // no temporary left behind
