@@ -225,11 +225,16 @@ void ReadStudy(const fs::path& dir, Report& r) {
       r.controllers.push_back({Str(c, "label"), how});
     }
   if (layout == "step") {
-    const std::string unit = j.contains("units") ? Str(j["units"], "e_ss") : "";
-    r.columns = {{"overshoot", "Overshoot", "%", 1},
-                 {"settling_time", "Settling time", "s", 1},
-                 {"e_ss", "E_ss", unit, 1},
-                 {"iae", "IAE", unit.empty() ? "s" : unit + "*s", 1}};
+    // The units study.json gives (the display unit for E_ss and IAE).
+    const json units = j.value("units", json::object());
+    auto unit = [&](const char* key, const char* fallback) {
+      const std::string u = Str(units, key);
+      return u.empty() ? std::string(fallback) : u;
+    };
+    r.columns = {{"overshoot", "Overshoot", unit("overshoot", "%"), 1},
+                 {"settling_time", "Settling time", unit("settling_time", "s"), 1},
+                 {"e_ss", "E_ss", unit("e_ss", ""), 1},
+                 {"iae", "IAE", unit("iae", ""), 1}};
   } else {
     for (const json& m : j.value("metrics", json::array()))
       r.columns.push_back({Str(m, "name"), Str(m, "label"), Str(m, "display_unit"),
