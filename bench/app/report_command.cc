@@ -212,7 +212,8 @@ void ReadStudy(const fs::path& dir, Report& r) {
     }
   if (layout == "sweep" && j.contains("sweep")) {
     const json& s = j["sweep"];
-    r.facts.push_back({"Swept key", Str(s, "key") + " (" + Str(s, "unit") + ")"});
+    const std::string unit = Str(s, "unit");
+    r.facts.push_back({"Swept key", Str(s, "key") + (unit.empty() ? "" : " (" + unit + ")")});
   }
   if (j.contains("overrides") && !j["overrides"].empty())
     r.facts.push_back({"Overrides (--set)", j["overrides"].dump()});
