@@ -48,6 +48,8 @@ add_executable(loopbench app/main.cc app/list_command.cc app/describe_command.cc
                          app/run_command.cc app/render_command.cc app/sweep_command.cc
                          app/tune_command.cc app/check_command.cc)
 target_link_libraries(loopbench PRIVATE lb_run lb_golden lb_tune lb_study CLI11::CLI11)
+                         app/tune_command.cc app/report_command.cc)
+target_link_libraries(loopbench PRIVATE lb_run lb_tune lb_study CLI11::CLI11)
 set_target_properties(loopbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # Where the binary finds its data (bench/app/list_command.cc, ScenarioDir): the installed data

@@ -98,6 +98,18 @@ int BlessCommand(const GoldenArgs& args);
 /// <engine>/ run folders}. 1 if a channel leaves its tube or a run diverged; 2 for a missing or
 /// corrupt reference, a channel in one and not the other, different time ranges.
 int CheckCommand(const GoldenArgs& args);
+/// `loopbench report` arguments.
+struct ReportArgs {
+  std::string folder;   ///< A study folder, a run folder or a parity folder.
+  std::string out_dir;  ///< Where report.html and report.md go; "" = `folder`.
+};
+
+/// `loopbench report <folder>`: report.html (self-contained: inline CSS and SVG, no script)
+/// and report.md of a study folder (any layout), a run folder or the parity folder of
+/// `run --engine all`, each written through a temporary name and renamed. 0 once written;
+/// an unknown folder kind or a missing or corrupt study.json / summary.json / parity.json is a
+/// ConfigError naming it (exit 2). README "Reports".
+int ReportCommand(const ReportArgs& args);
 
 // Shared by the commands.
 
