@@ -46,10 +46,8 @@ target_link_libraries(lb_study PUBLIC lb_tune lb_renders)
 # The CLI: argument parsing and dispatch (main.cc), one file per command (app/commands.h).
 add_executable(loopbench app/main.cc app/list_command.cc app/describe_command.cc
                          app/run_command.cc app/render_command.cc app/sweep_command.cc
-                         app/tune_command.cc app/check_command.cc)
+                         app/tune_command.cc app/check_command.cc app/report_command.cc)
 target_link_libraries(loopbench PRIVATE lb_run lb_golden lb_tune lb_study CLI11::CLI11)
-                         app/tune_command.cc app/report_command.cc)
-target_link_libraries(loopbench PRIVATE lb_run lb_tune lb_study CLI11::CLI11)
 set_target_properties(loopbench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # Where the binary finds its data (bench/app/list_command.cc, ScenarioDir): the installed data

@@ -98,6 +98,7 @@ int BlessCommand(const GoldenArgs& args);
 /// <engine>/ run folders}. 1 if a channel leaves its tube or a run diverged; 2 for a missing or
 /// corrupt reference, a channel in one and not the other, different time ranges.
 int CheckCommand(const GoldenArgs& args);
+
 /// `loopbench report` arguments.
 struct ReportArgs {
   std::string folder;   ///< A study folder, a run folder or a parity folder.
