@@ -167,7 +167,7 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
   const double h = s.physics.step;
   const double limit = s.physics.divergence_limit;
 
-  Eigen::VectorXd r(nr), u(nu), y(ny), w(nw), w_rate(nw), x(nx), u_new(nu), c(nc);
+  Eigen::VectorXd r(nr), u(nu), y(ny), w(nw), w_rate(nw), x(nx), u_new(nu), internal(nc);
   const int ns = model.state_truth_size();
   Eigen::VectorXd row(nr + nu + ny + nw + nx + nc), rec_row(run.recorded.size());
   // Commands computed at tick k are applied from tick k + delay: a ring of pending commands.
@@ -185,8 +185,8 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
   controller.Reset();
   u.setZero();
   y.setZero();
-  c.setZero();
-  if (nc > 0) controller.ReadInternals(c);
+  internal.setZero();
+  if (nc > 0) controller.ReadInternals(internal);
 
   // Channel names in row order, for the divergence report.
   auto channel_at = [&](int i) -> const Channel& {
@@ -228,8 +228,8 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
       if (bad < 0) {
         controller.Step(t, y, r, u_new);
         if (nc > 0) {
-          controller.ReadInternals(c);
-          bad = first_bad(c, nr + nu + ny + nw + nx);
+          controller.ReadInternals(internal);
+          bad = first_bad(internal, nr + nu + ny + nw + nx);
         }
         if (bad < 0) bad = first_bad(u_new, nr);
       }
@@ -258,7 +258,7 @@ RunResult RunScenario(const Scenario& s, RunSetup& run, const ProgressFn& progre
         model.GetTruth(x);
         if (bad < 0) bad = first_bad(x, nr + nu + ny + nw);
       }
-      row << r, u, y, w, x, c;
+      row << r, u, y, w, x, internal;
       for (size_t c = 0; c < run.recorded_index.size(); ++c) {
         rec_row[c] = row[run.recorded_index[c]];
       }

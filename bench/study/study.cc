@@ -72,7 +72,10 @@ std::vector<std::vector<Scenario>> LoadGrid(const Study& study,
   for (size_t c = 0; c < points.size(); ++c) {
     const Condition& p = points[c];
     for (size_t k = 0; k < study.controllers.size(); ++k) {
-      std::vector<std::string> ov = p.case_overrides;
+      static const std::vector<std::string> kNone;
+      const std::vector<std::string>& case_set =
+          p.case_index >= 0 ? study.cases[p.case_index].set : kNone;
+      std::vector<std::string> ov = case_set;
       const std::vector<std::string> controller_ov = ControllerOverrides(study, k, overrides);
       ov.insert(ov.end(), controller_ov.begin(), controller_ov.end());
       ov.insert(ov.end(), p.overrides.begin(), p.overrides.end());
@@ -87,7 +90,7 @@ std::vector<std::vector<Scenario>> LoadGrid(const Study& study,
         // Point at what most likely holds the bad key: the axes, the case's `set`, the case.
         const std::string where =
             !p.overrides.empty() ? study.Where("axes")
-            : !p.case_overrides.empty()
+            : !case_set.empty()
                 ? study.Where(fmt::format("cases[{}].set", p.case_index))
                 : study.Where(p.case_index >= 0 ? fmt::format("cases[{}]", p.case_index)
                                                 : std::string("scenario"));
@@ -95,7 +98,7 @@ std::vector<std::vector<Scenario>> LoadGrid(const Study& study,
         if (!study.controllers[k].set.empty()) {
           shown.push_back("controller '" + study.controllers[k].label + "'");
         }
-        shown.insert(shown.end(), p.case_overrides.begin(), p.case_overrides.end());
+        shown.insert(shown.end(), case_set.begin(), case_set.end());
         shown.insert(shown.end(), p.overrides.begin(), p.overrides.end());
         throw ConfigError(fmt::format("{}: {} {}{}: {}", where,
                                       p.overrides.empty() ? "case" : "axes: condition", p.id,

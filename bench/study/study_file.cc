@@ -52,7 +52,6 @@ std::vector<Condition> GridOf(const Study& study) {
       c.case_index = static_cast<int>(i);
       c.case_label = study.cases[i].label;
       c.scenario = study.cases[i].scenario;
-      c.case_overrides = study.cases[i].set;
       points.push_back(std::move(c));
     }
   }

@@ -37,7 +37,6 @@ struct Condition {
   std::vector<std::string> labels;
   std::vector<double> values;
   std::vector<std::string> overrides;  ///< normalized key=value, one per axis.
-  std::vector<std::string> case_overrides;  ///< The case's `set` (applied before the rest).
   int case_index = -1;                 ///< Index in Study::cases; -1 without cases.
   std::string case_label;              ///< "" without cases.
   std::string scenario;                ///< The point's base scenario file.
