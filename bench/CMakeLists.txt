@@ -16,7 +16,7 @@ target_link_libraries(lb_run PUBLIC lb_scenario lb_report nlohmann_json::nlohman
                                     Threads::Threads)
 
 # Golden trajectories: stored references and the regression check (`loopbench bless|check`).
-add_library(lb_golden STATIC run/golden.cc)
+add_library(lb_golden STATIC run/golden.cc run/external_reference.cc)
 target_link_libraries(lb_golden PUBLIC lb_run lb_renders)
 target_compile_definitions(lb_golden PRIVATE LB_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 

@@ -1,12 +1,16 @@
 // `loopbench bless` and `loopbench check`: golden trajectories (README "Regression"). bless runs
 // a scenario and stores its trajectory per engine as the reference; check runs it again (or reads
-// a finished run folder) and compares every stored channel with the csv-compare tube.
+// a finished run folder) and compares every stored channel with the csv-compare tube, or with
+// --against the mapped channels with an external CSV (bench/run/external_reference.h).
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <utility>
 #include <map>
 #include <memory>
 #include <string>
@@ -17,6 +21,7 @@
 #include "bench/record/recorder.h"
 #include "bench/run/evaluate.h"
 #include "bench/run/exit_codes.h"
+#include "bench/run/external_reference.h"
 #include "bench/run/golden.h"
 #include "bench/run/runner.h"
 #include "bench/run/staged_output.h"
@@ -37,6 +42,158 @@ Scenario LoadForTrajectory(const std::string& path, std::vector<std::string> ove
 }
 
 std::string Describe(double v) { return std::isfinite(v) ? fmt::format("{:.4g}", v) : "-"; }
+
+/// What `check` checks: a scenario file, or a finished run folder's recording.
+struct CheckTarget {
+  bool is_run_folder = false;
+  std::string toml_path;
+  Recording folder_recording;
+};
+
+CheckTarget ReadTarget(const GoldenArgs& args) {
+  CheckTarget t;
+  t.is_run_folder = fs::is_directory(args.target);
+  t.toml_path = args.target;
+  if (t.is_run_folder) {
+    t.toml_path = args.target + "/scenario.toml";
+    const std::string csv_path = args.target + "/signals.csv";
+    if (!fs::exists(t.toml_path) || !fs::exists(csv_path)) {
+      throw ConfigError(args.target +
+                        ": not a run folder (needs scenario.toml and signals.csv, as "
+                        "`loopbench run` writes them) nor a scenario file");
+    }
+    if (!args.engine.empty()) {
+      throw ConfigError(args.target + ": --engine applies to a scenario file; a run folder "
+                                      "is checked on the engine it ran on");
+    }
+    t.folder_recording = ReadCsv(csv_path);
+  }
+  return t;
+}
+
+/// Refuses an --out whose <scenario> folder (which check replaces) holds the run folder.
+void RefuseOutAroundFolder(const GoldenArgs& args, const std::string& scenario) {
+  const fs::path target = fs::weakly_canonical(fs::path(args.out_dir) / scenario);
+  const fs::path folder = fs::weakly_canonical(args.target);
+  const fs::path rel = folder.lexically_relative(target);
+  if (!rel.empty() && rel.native().rfind("..", 0) != 0) {
+    throw ConfigError(fmt::format("{}: the run folder lies inside the output folder {} that "
+                                  "check replaces; give another --out",
+                                  args.target, target.string()));
+  }
+}
+
+/// The tube size: --tolerance, else the scenario's [report] regression_tolerance.
+double ToleranceOf(const GoldenArgs& args, const Scenario& s) {
+  if (args.tolerance != 0 && !(args.tolerance > 0 && std::isfinite(args.tolerance))) {
+    throw ConfigError(fmt::format("--tolerance {}: expected a finite relative tube size > 0 "
+                                  "(e.g. 0.002 same build, 0.05 against a hardware log)",
+                                  args.tolerance));
+  }
+  return args.tolerance > 0 ? args.tolerance : s.report.regression_tolerance;
+}
+
+/// Prints one engine's outcome and judges it.
+void Judge(const EngineRegression& r, const std::string& scenario, double tolerance,
+           Verdicts* verdicts) {
+  int outside = 0;
+  std::vector<std::string> failed;
+  for (const ChannelRegression& c : r.channels) {
+    if (c.passed) continue;
+    ++outside;
+    failed.push_back(fmt::format("{} at t = {} s by {:.3g} {}", c.channel, Describe(c.at_time),
+                                 c.max_excursion, c.unit));
+  }
+  fmt::print("  {}: {} ({}/{} channels in the {:g} tube)\n", r.engine, r.passed ? "pass" : "FAIL",
+             r.channels.size() - outside, r.channels.size(), tolerance);
+  for (const std::string& w : r.warnings) fmt::print("    warning: {}\n", w);
+  for (const std::string& f : failed) fmt::print("    outside: {}\n", f);
+  std::string why = fmt::format("{} of {} channels outside the {:g} tube: {}", outside,
+                                r.channels.size(), tolerance, fmt::join(failed, "; "));
+  if (r.diverged) why = fmt::format("the run diverged at t = {:g} s; ", r.diverged_at) + why;
+  verdicts->Judge(r.passed, fmt::format("{}/regression {}", scenario, r.engine), why);
+}
+
+/// Whether a run folder's run diverged: its summary.json says so, or (without one) its
+/// recording ends before the scenario's duration.
+void FolderDivergence(const std::string& folder, const Scenario& s, RunResult* run) {
+  const std::string summary = folder + "/summary.json";
+  if (fs::exists(summary)) {
+    std::ifstream in(summary);
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    if (j.is_object() && j.contains("status") && j["status"].is_string()) {
+      run->diverged = j["status"] == "diverged";
+      if (run->diverged && j.contains("diverged_at") && j["diverged_at"].is_number()) {
+        run->diverged_at = j["diverged_at"].get<double>();
+      }
+      return;
+    }
+  }
+  const Recording& rec = run->recording;
+  const std::size_t n = rec.rows();
+  const double last_spacing = n >= 2 ? rec.time[n - 1] - rec.time[n - 2] : 0;
+  run->diverged = n > 0 && rec.time.back() + last_spacing <
+                               s.duration - 1e-9 * std::max(1.0, s.duration);
+  run->diverged_at = rec.time.empty() ? 0 : rec.time.back();
+}
+
+/// `check --against FILE`: the mapped channels compared with an external CSV.
+int CheckAgainst(const GoldenArgs& args) {
+  if (!args.references_dir.empty()) {
+    throw ConfigError(fmt::format("--references {} and --against {}: give one (stored "
+                                  "references, or an external CSV)",
+                                  args.references_dir, args.against));
+  }
+  ExternalOptions options;
+  options.file = args.against;
+  options.maps = args.maps;
+  options.time_column = args.time_column;
+  options.time_offset = args.time_offset;
+  options.allow_partial = args.allow_partial;
+  // The file and the map first: a bad one is an input error before anything runs.
+  const ExternalReference ext = ReadExternalReference(options);
+  CheckTarget target = ReadTarget(args);
+  const Scenario s = LoadForTrajectory(target.toml_path, args.overrides);
+  const double tolerance = ToleranceOf(args, s);
+  const std::vector<std::string> engines =
+      target.is_run_folder ? std::vector<std::string>{s.physics.engine}
+                           : EnginesFor(s, args.engine);
+  if (target.is_run_folder) RefuseOutAroundFolder(args, s.name);
+  StagedOutput stage(args.out_dir + "/" + s.name);
+  const std::string out = stage.dir().string();
+  fmt::print("{}: {} against the external reference {}\n", s.name,
+             target.is_run_folder ? args.target : s.source_file, args.against);
+  std::vector<std::unique_ptr<RunResult>> runs;
+  std::vector<std::unique_ptr<ExternalComparison>> comparisons;
+  std::vector<EngineRegression> results;
+  Verdicts verdicts;
+  for (const std::string& e : engines) {
+    auto run = std::make_unique<RunResult>();
+    if (target.is_run_folder) {
+      run->engine = e;
+      run->recording = std::move(target.folder_recording);
+      FolderDivergence(args.target, s, run.get());
+    } else {
+      *run = RunScenario(s, e);
+      WriteRunFolder(s, Evaluate(s, *run), out + "/" + e);
+    }
+    auto cmp = std::make_unique<ExternalComparison>(CompareWithExternal(ext, *run, tolerance));
+    Judge(cmp->regression, s.name, tolerance, &verdicts);
+    results.push_back(cmp->regression);
+    comparisons.push_back(std::move(cmp));
+    runs.push_back(std::move(run));
+  }
+  std::vector<const RunResult*> run_ptrs;
+  std::vector<const StoredReference*> ref_ptrs;
+  for (const auto& r : runs) run_ptrs.push_back(r.get());
+  for (const auto& c : comparisons) ref_ptrs.push_back(&c->reference);
+  const std::vector<std::string> plots = WriteRegression(results, run_ptrs, ref_ptrs, s.name, out);
+  if (!plots.empty()) fmt::print("  {} plot files of failing channels\n", plots.size());
+  stage.Commit();
+  fmt::print("  -> {}/regression.md\n", stage.target().string());
+  fmt::print("{}\n", verdicts.SummaryLine());
+  return verdicts.exit_code();
+}
 
 }  // namespace
 
@@ -69,24 +226,22 @@ int BlessCommand(const GoldenArgs& args) {
 }
 
 int CheckCommand(const GoldenArgs& args) {
-  const std::string dir = ReferencesOf(args.references_dir);
-  const bool is_run_folder = fs::is_directory(args.target);
-  std::string toml_path = args.target;
-  Recording folder_recording;
-  if (is_run_folder) {
-    toml_path = args.target + "/scenario.toml";
-    const std::string csv_path = args.target + "/signals.csv";
-    if (!fs::exists(toml_path) || !fs::exists(csv_path)) {
-      throw ConfigError(args.target +
-                        ": not a run folder (needs scenario.toml and signals.csv, as "
-                        "`loopbench run` writes them) nor a scenario file");
+  if (!args.against.empty()) return CheckAgainst(args);
+  for (const auto& [given, name] :
+       {std::pair{!args.maps.empty(), "--map"}, std::pair{!args.time_column.empty(), "--time-column"},
+        std::pair{args.time_offset_given, "--time-offset"},
+        std::pair{args.allow_partial, "--allow-partial"}}) {
+    if (given) {
+      throw ConfigError(fmt::format("{}: applies with --against FILE.csv only (an external "
+                                    "reference); the stored references need no map",
+                                    name));
     }
-    if (!args.engine.empty()) {
-      throw ConfigError(args.target + ": --engine applies to a scenario file; a run folder "
-                                      "is checked on the engine it ran on");
-    }
-    folder_recording = ReadCsv(csv_path);
   }
+  const std::string dir = ReferencesOf(args.references_dir);
+  CheckTarget check_target = ReadTarget(args);
+  const bool is_run_folder = check_target.is_run_folder;
+  const std::string& toml_path = check_target.toml_path;
+  Recording& folder_recording = check_target.folder_recording;
   const Scenario s = LoadForTrajectory(toml_path, args.overrides);
   std::vector<std::string> engines;
   if (is_run_folder) {
@@ -106,16 +261,8 @@ int CheckCommand(const GoldenArgs& args) {
   for (const std::string& e : engines) {
     refs.push_back(std::make_unique<StoredReference>(ReadReference(dir, s.name, e)));
   }
-  const fs::path target = fs::weakly_canonical(fs::path(args.out_dir) / s.name);
-  if (is_run_folder) {
-    const fs::path folder = fs::weakly_canonical(args.target);
-    const fs::path rel = folder.lexically_relative(target);
-    if (!rel.empty() && rel.native().rfind("..", 0) != 0) {
-      throw ConfigError(fmt::format("{}: the run folder lies inside the output folder {} that "
-                                    "check replaces; give another --out",
-                                    args.target, target.string()));
-    }
-  }
+  const double tolerance = ToleranceOf(args, s);
+  if (is_run_folder) RefuseOutAroundFolder(args, s.name);
   StagedOutput stage(args.out_dir + "/" + s.name);
   const std::string out = stage.dir().string();
   fmt::print("{}: {} against {}/{}/\n", s.name, is_run_folder ? args.target : s.source_file, dir,
@@ -137,26 +284,9 @@ int CheckCommand(const GoldenArgs& args) {
       const Summary summary = Evaluate(s, *run);
       WriteRunFolder(s, summary, out + "/" + engines[i]);
     }
-    EngineRegression r = CompareWithStored(*refs[i], *run, ScenarioHash(s, engines[i]),
-                                           s.report.regression_tolerance);
-    int outside = 0;
-    std::vector<std::string> failed;
-    for (const ChannelRegression& c : r.channels) {
-      if (c.passed) continue;
-      ++outside;
-      failed.push_back(fmt::format("{} at t = {} s by {:.3g} {}", c.channel, Describe(c.at_time),
-                                   c.max_excursion, c.unit));
-    }
-    fmt::print("  {}: {} ({}/{} channels in the {:g} tube)\n", engines[i],
-               r.passed ? "pass" : "FAIL", r.channels.size() - outside, r.channels.size(),
-               s.report.regression_tolerance);
-    for (const std::string& w : r.warnings) fmt::print("    warning: {}\n", w);
-    for (const std::string& f : failed) fmt::print("    outside: {}\n", f);
-    std::string why = fmt::format("{} of {} channels outside the {:g} tube: {}", outside,
-                                  r.channels.size(), s.report.regression_tolerance,
-                                  fmt::join(failed, "; "));
-    if (r.diverged) why = fmt::format("the run diverged at t = {:g} s; ", r.diverged_at) + why;
-    verdicts.Judge(r.passed, fmt::format("{}/regression {}", s.name, engines[i]), why);
+    EngineRegression r =
+        CompareWithStored(*refs[i], *run, ScenarioHash(s, engines[i]), tolerance);
+    Judge(r, s.name, tolerance, &verdicts);
     results.push_back(std::move(r));
     runs.push_back(std::move(run));
   }

@@ -86,6 +86,15 @@ struct GoldenArgs {
   std::string references_dir;  ///< "" = DefaultReferenceDir(ScenarioDir()).
   std::vector<std::string> overrides;  ///< --set key.path=value.
   std::string out_dir = "out/check";   ///< check only: OUT/<scenario>/.
+  double tolerance = 0;  ///< check only: --tolerance (-), > 0; 0 = [report] regression_tolerance.
+  // check --against (bench/run/external_reference.h): an external CSV instead of the stored
+  // references.
+  std::string against;                ///< The CSV file; "" = the stored references.
+  std::vector<std::string> maps;      ///< --map CHANNEL=COLUMN[*SCALE].
+  std::string time_column;            ///< --time-column NAME[*SCALE]; "" = time | Time | t.
+  double time_offset = 0;             ///< --time-offset (s): run time = external time + this.
+  bool time_offset_given = false;
+  bool allow_partial = false;         ///< --allow-partial: compare over the overlap only.
 };
 
 /// `loopbench bless`: runs the scenario (rendering off) on the engines `engine` selects and
@@ -96,7 +105,9 @@ int BlessCommand(const GoldenArgs& args);
 /// `loopbench check`: runs the scenario (or reads a run folder) and compares it with the stored
 /// references: OUT/<scenario>/{regression.md, regression.json, plots/ of failing channels,
 /// <engine>/ run folders}. 1 if a channel leaves its tube or a run diverged; 2 for a missing or
-/// corrupt reference, a channel in one and not the other, different time ranges.
+/// corrupt reference, a channel in one and not the other, different time ranges. With
+/// `against`, the mapped channels are compared with that CSV instead (README "External
+/// references"; 2 also for a bad file, map or time range).
 int CheckCommand(const GoldenArgs& args);
 
 /// `loopbench report` arguments.

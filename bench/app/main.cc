@@ -135,6 +135,23 @@ int Main(int argc, char** argv) {
                     "references folder (default: bench/references, or $LOOPBENCH_REFERENCES)");
   check->add_option("--set", check_args.overrides, "override a scenario key")->take_all();
   check->add_option("--out", check_args.out_dir, "output directory (default out/check/)");
+  check->add_option("--tolerance", check_args.tolerance,
+                    "relative tube size (default: the scenario's [report] regression_tolerance)");
+  check->add_option("--against", check_args.against,
+                    "an external reference CSV (MATLAB/Simulink export, hardware log) instead "
+                    "of the stored references");
+  check->add_option("--map", check_args.maps,
+                    "with --against: CHANNEL=COLUMN or CHANNEL=COLUMN*SCALE (e.g. "
+                    "y/joint1/angle=q1_deg*0.017453292519943295)")
+      ->take_all();
+  check->add_option("--time-column", check_args.time_column,
+                    "with --against: the time column NAME or NAME*SCALE into seconds (default: "
+                    "time, else Time, else t)");
+  check->add_option("--time-offset", check_args.time_offset,
+                    "with --against: seconds added to the external time to give the run's time")
+      ->each([&check_args](const std::string&) { check_args.time_offset_given = true; });
+  check->add_flag("--allow-partial", check_args.allow_partial,
+                  "with --against: compare over the overlap of the two time ranges only");
 
   auto* report = app.add_subcommand(
       "report", "report.html and report.md of a study, run or parity folder (README Reports)");

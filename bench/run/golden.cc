@@ -452,14 +452,19 @@ std::vector<std::string> WriteRegression(const std::vector<EngineRegression>& re
   nlohmann::ordered_json j = JsonVersionFields();
   j["scenario"] = scenario_name;
   j["passed"] = passed;
+  const bool external = !results.empty() && !results.front().external.is_null();
   std::string md = fmt::format(
-      "# Regression: {}\n\nEvery channel of each engine's run compared with the stored reference "
-      "of the same engine (README, 'Regression') by the csv-compare tube: a rectangle of "
+      "# Regression: {}\n\n{} by the csv-compare tube: a rectangle of "
       "half-width tol x max(time range, |t_min|) and half-height tol x max(value range, "
       "|y_min|, 1e-3) on every reference sample. `max excursion` is the largest distance of "
       "the run outside the tube in the channel's unit (0 = inside everywhere); `max |diff|` "
       "the largest difference from the reference, linearly interpolated.\n\n",
-      scenario_name);
+      scenario_name,
+      external ? "Each mapped channel of each engine's run compared with an external reference "
+                 "(README, 'External references'), the run linearly interpolated at the "
+                 "external sample times,"
+               : "Every channel of each engine's run compared with the stored reference of the "
+                 "same engine (README, 'Regression')");
   std::vector<std::string> failed;
   for (const EngineRegression& er : results) {
     for (const ChannelRegression& c : er.channels) {
@@ -475,12 +480,16 @@ std::vector<std::string> WriteRegression(const std::vector<EngineRegression>& re
     const EngineRegression& er = results[e];
     const ReferenceInfo& ri = er.reference;
     md += fmt::format("## {}: {}\n\n", er.engine, er.passed ? "PASS" : "FAIL");
-    md += fmt::format(
-        "Reference `{}/{}.csv`: blessed {} by loopbench {} ({} build), engine {}; {} of {} "
-        "rows stored (every {}th); scenario hash {}.\n\n",
-        scenario_name, er.engine, ri.date, ri.loopbench_version, ri.build_type,
-        ri.engine_description, ri.stored_rows, ri.recorded_rows, ri.decimation,
-        ri.scenario_hash);
+    if (!er.external.is_null()) {
+      md += er.external_markdown + "\n\n";
+    } else {
+      md += fmt::format(
+          "Reference `{}/{}.csv`: blessed {} by loopbench {} ({} build), engine {}; {} of {} "
+          "rows stored (every {}th); scenario hash {}.\n\n",
+          scenario_name, er.engine, ri.date, ri.loopbench_version, ri.build_type,
+          ri.engine_description, ri.stored_rows, ri.recorded_rows, ri.decimation,
+          ri.scenario_hash);
+    }
     if (er.diverged) md += fmt::format("**The run diverged at t = {:g} s.**\n\n", er.diverged_at);
     for (const std::string& w : er.warnings) md += "Warning: " + w + ".\n\n";
     md += "| channel | unit | tolerance | max excursion | at time (s) | max \\|diff\\| | at (s) "
@@ -514,7 +523,8 @@ std::vector<std::string> WriteRegression(const std::vector<EngineRegression>& re
                                 er.engine, c.channel, c.tolerance);
           p.x_label = "time (s)";
           p.y_label = c.unit.empty() ? c.channel : fmt::format("{} ({})", c.channel, c.unit);
-          p.series.push_back({"reference", rr.time, rr.columns[ri_col], true, false, 0});
+          p.series.push_back({er.external.is_null() ? "reference" : "external reference",
+                              rr.time, rr.columns[ri_col], true, false, 0});
           p.series.push_back({"tube", test.time, b.lower, true, false, 2});
           p.series.push_back({"", test.time, b.upper, true, false, 2});
           p.series.push_back({"this run", test.time, test.columns[ti], false, false, 1});
@@ -560,10 +570,14 @@ std::vector<std::string> WriteRegression(const std::vector<EngineRegression>& re
     }
     nlohmann::ordered_json ej = {{"passed", er.passed},
                                  {"diverged", er.diverged},
-                                 {"reference", er.reference_csv},
-                                 {"reference_info", InfoJson(ri)},
-                                 {"warnings", er.warnings},
-                                 {"channels", std::move(channels)}};
+                                 {"reference", er.reference_csv}};
+    if (!er.external.is_null()) {
+      ej["external"] = er.external;
+    } else {
+      ej["reference_info"] = InfoJson(ri);
+    }
+    ej["warnings"] = er.warnings;
+    ej["channels"] = std::move(channels);
     engines[er.engine] = std::move(ej);
   }
   j["engines"] = std::move(engines);

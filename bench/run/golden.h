@@ -117,6 +117,11 @@ struct EngineRegression {
   ReferenceInfo reference;
   std::string reference_csv;
   Recording compared;  ///< The run's rows at the reference's times: what was compared.
+  /// Non-null for a check against an external CSV (bench/run/external_reference.h) rather than
+  /// a stored reference: its description (file, hash, map, offset, interpolation, ranges),
+  /// written as regression.json's "external" in place of "reference_info".
+  nlohmann::ordered_json external;
+  std::string external_markdown;  ///< The same for regression.md (one paragraph).
 };
 
 /// Compares every channel of `ref` with `run` by the csv-compare tube (tolerance

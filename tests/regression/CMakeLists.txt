@@ -5,6 +5,12 @@ lb_add_test(regression_test
             LIBS lb_golden)
 add_dependencies(regression_test loopbench)
 
+# `loopbench check --against FILE.csv --map CHANNEL=COLUMN` (README "External references").
+lb_add_test(external_reference_test
+            SOURCES external_reference_test.cc ${LB_ROOT}/tests/cli/cli_test_util.cc
+            LIBS lb_golden)
+add_dependencies(external_reference_test loopbench)
+
 # The shipped references (bench/references/<scenario>/<engine>.{csv,json}): one CTest test per
 # scenario that has them, `loopbench check` on every stored engine, labelled `regression`
 # (README "Regression": which scenarios have references, and the tolerance policy).
