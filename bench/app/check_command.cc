@@ -227,10 +227,10 @@ int BlessCommand(const GoldenArgs& args) {
 
 int CheckCommand(const GoldenArgs& args) {
   if (!args.against.empty()) return CheckAgainst(args);
-  for (const auto& [given, name] :
-       {std::pair{!args.maps.empty(), "--map"}, std::pair{!args.time_column.empty(), "--time-column"},
-        std::pair{args.time_offset_given, "--time-offset"},
-        std::pair{args.allow_partial, "--allow-partial"}}) {
+  for (const auto& [given, name] : {std::pair{!args.maps.empty(), "--map"},
+                                    std::pair{!args.time_column.empty(), "--time-column"},
+                                    std::pair{args.time_offset_given, "--time-offset"},
+                                    std::pair{args.allow_partial, "--allow-partial"}}) {
     if (given) {
       throw ConfigError(fmt::format("{}: applies with --against FILE.csv only (an external "
                                     "reference); the stored references need no map",

@@ -66,9 +66,7 @@ char DetectSeparator(const std::string& header) {
   return ',';
 }
 
-std::string SeparatorName(char sep) {
-  return sep == '\t' ? "tab" : fmt::format("'{}'", sep);
-}
+std::string SeparatorName(char sep) { return sep == '\t' ? "tab" : fmt::format("'{}'", sep); }
 
 /// A number that is the whole of `text` (strtod), or false.
 bool ParseNumber(const std::string& text, double* value) {
@@ -105,8 +103,8 @@ int ColumnIndex(const std::vector<std::string>& columns, const std::string& name
 }
 
 /// NAME or NAME*SCALE against `columns`: the name taken whole when it is a column, else split
-/// at its last '*'. `what` names the option (and file) for messages. Returns false if no '*' split applies
-/// (the caller reports the missing column).
+/// at its last '*'. `what` names the option (and file) for messages. Returns false if no '*' split
+/// applies (the caller reports the missing column).
 bool SplitScaled(const std::string& text, const std::vector<std::string>& columns,
                  const std::string& what, std::string* name, double* scale) {
   *name = text;
@@ -182,8 +180,8 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
   ext.options = options;
   const std::string& file = options.file;
   if (!std::isfinite(options.time_offset)) {
-    throw ConfigError(fmt::format("--time-offset {}: must be a finite number of seconds",
-                                  options.time_offset));
+    throw ConfigError(
+        fmt::format("--time-offset {}: must be a finite number of seconds", options.time_offset));
   }
   if (options.maps.empty()) {
     throw ConfigError(fmt::format(
@@ -215,8 +213,9 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
     }
   }
   if (lines.empty()) {
-    throw ConfigError(file + ": empty; expected a header line of column names (a time column "
-                             "and the mapped ones), then one line per sample");
+    throw ConfigError(file +
+                      ": empty; expected a header line of column names (a time column "
+                      "and the mapped ones), then one line per sample");
   }
   const std::size_t header_line = lines.front().first;
   ext.separator = DetectSeparator(lines.front().second);
@@ -243,17 +242,18 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
     time_name = options.time_column;
   }
   if (!(ext.time_scale > 0)) {
-    throw ConfigError(fmt::format("--time-column '{}': the scale must be > 0 (seconds per unit "
-                                  "of the column), got {}",
-                                  options.time_column, ext.time_scale));
+    throw ConfigError(
+        fmt::format("--time-column '{}': the scale must be > 0 (seconds per unit "
+                    "of the column), got {}",
+                    options.time_column, ext.time_scale));
   }
   ext.time_column = time_name;
   const int time_index = ColumnIndex(ext.columns, time_name, file, header_line);
   if (time_index < 0) {
-    throw ConfigError(fmt::format("{}:{}: --time-column '{}': no such column; the columns found "
-                                  "are {} (separator {})",
-                                  file, header_line, time_name, ColumnList(ext.columns),
-                                  SeparatorName(ext.separator)));
+    throw ConfigError(fmt::format(
+        "{}:{}: --time-column '{}': no such column; the columns found "
+        "are {} (separator {})",
+        file, header_line, time_name, ColumnList(ext.columns), SeparatorName(ext.separator)));
   }
 
   // The maps.
@@ -262,20 +262,22 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
   for (const std::string& text : options.maps) {
     ChannelMap m = ParseChannelMap(text, ext.columns);
     if (!mapped_channels.insert(m.channel).second) {
-      throw ConfigError(fmt::format("--map '{}': channel '{}' is mapped twice; map each "
-                                    "channel once",
-                                    text, m.channel));
+      throw ConfigError(
+          fmt::format("--map '{}': channel '{}' is mapped twice; map each "
+                      "channel once",
+                      text, m.channel));
     }
     const int index = ColumnIndex(ext.columns, m.column, file, header_line);
     if (index < 0) {
-      throw ConfigError(fmt::format("{}:{}: --map '{}': no column '{}'; the columns found are "
-                                    "{} (separator {})",
-                                    file, header_line, text, m.column, ColumnList(ext.columns),
-                                    SeparatorName(ext.separator)));
+      throw ConfigError(
+          fmt::format("{}:{}: --map '{}': no column '{}'; the columns found are "
+                      "{} (separator {})",
+                      file, header_line, text, m.column, ColumnList(ext.columns),
+                      SeparatorName(ext.separator)));
     }
     if (index == time_index) {
-      throw ConfigError(fmt::format("{}:{}: --map '{}': '{}' is the time column", file,
-                                    header_line, text, m.column));
+      throw ConfigError(fmt::format("{}:{}: --map '{}': '{}' is the time column", file, header_line,
+                                    text, m.column));
     }
     map_index.push_back(index);
     ext.maps.push_back(std::move(m));
@@ -287,20 +289,22 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
     const auto& [number, line] = lines[r];
     const std::vector<std::string> cells = SplitCells(line, ext.separator);
     if (cells.size() != ext.columns.size()) {
-      throw ConfigError(fmt::format("{}:{}: {} cells, the header (line {}) has {} columns "
-                                    "(separator {}); every line needs one cell per column",
-                                    file, number, cells.size(), header_line,
-                                    ext.columns.size(), SeparatorName(ext.separator)));
+      throw ConfigError(
+          fmt::format("{}:{}: {} cells, the header (line {}) has {} columns "
+                      "(separator {}); every line needs one cell per column",
+                      file, number, cells.size(), header_line, ext.columns.size(),
+                      SeparatorName(ext.separator)));
     }
     auto number_at = [&](int column) {
       const std::string& cell = cells[static_cast<std::size_t>(column)];
       const std::string& name = ext.columns[static_cast<std::size_t>(column)];
       double v = 0;
       if (cell.empty()) {
-        throw ConfigError(fmt::format("{}:{}: column '{}' (column {}): empty cell; expected a "
-                                      "finite number (a gap in a log has to be filled or the "
-                                      "rows cut before the comparison)",
-                                      file, number, name, column + 1));
+        throw ConfigError(
+            fmt::format("{}:{}: column '{}' (column {}): empty cell; expected a "
+                        "finite number (a gap in a log has to be filled or the "
+                        "rows cut before the comparison)",
+                        file, number, name, column + 1));
       }
       if (!ParseNumber(cell, &v)) {
         throw ConfigError(fmt::format(
@@ -309,18 +313,19 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
             file, number, name, column + 1, cell));
       }
       if (!std::isfinite(v)) {
-        throw ConfigError(fmt::format("{}:{}: column '{}' (column {}): '{}' is not finite; "
-                                      "expected a finite number (NaN and Inf are not compared)",
-                                      file, number, name, column + 1, cell));
+        throw ConfigError(
+            fmt::format("{}:{}: column '{}' (column {}): '{}' is not finite; "
+                        "expected a finite number (NaN and Inf are not compared)",
+                        file, number, name, column + 1, cell));
       }
       return v;
     };
     const double t = number_at(time_index) * ext.time_scale;
     if (!ext.time.empty() && t < ext.time.back()) {
-      throw ConfigError(fmt::format(
-          "{}:{}: column '{}': time {} s goes back from {} s on line {}; expected "
-          "non-decreasing times (sort the file; a repeated time is allowed)",
-          file, number, time_name, t, ext.time.back(), ext.lines.back()));
+      throw ConfigError(
+          fmt::format("{}:{}: column '{}': time {} s goes back from {} s on line {}; expected "
+                      "non-decreasing times (sort the file; a repeated time is allowed)",
+                      file, number, time_name, t, ext.time.back(), ext.lines.back()));
     }
     ext.time.push_back(t);
     ext.lines.push_back(number);
@@ -354,9 +359,9 @@ ExternalComparison CompareWithExternal(const ExternalReference& ext, const RunRe
     if (i < 0) {
       std::vector<std::string> names;
       for (const Channel& c : rec.channels) names.push_back(c.name);
-      throw ConfigError(fmt::format(
-          "{}: --map '{}': the {} run does not record channel '{}'; it records {}", file,
-          m.text, run.engine, m.channel, fmt::join(names, ", ")));
+      throw ConfigError(
+          fmt::format("{}: --map '{}': the {} run does not record channel '{}'; it records {}",
+                      file, m.text, run.engine, m.channel, fmt::join(names, ", ")));
     }
     run_index.push_back(i);
   }
@@ -366,9 +371,10 @@ ExternalComparison CompareWithExternal(const ExternalReference& ext, const RunRe
   }
   for (std::size_t r = 1; r < rec.rows(); ++r) {
     if (!(rec.time[r] > rec.time[r - 1])) {
-      throw ConfigError(fmt::format("{}: the {} run's time is not increasing at row {} ({} s "
-                                    "after {} s)",
-                                    file, run.engine, r + 1, rec.time[r], rec.time[r - 1]));
+      throw ConfigError(
+          fmt::format("{}: the {} run's time is not increasing at row {} ({} s "
+                      "after {} s)",
+                      file, run.engine, r + 1, rec.time[r], rec.time[r - 1]));
     }
   }
 
@@ -383,17 +389,15 @@ ExternalComparison CompareWithExternal(const ExternalReference& ext, const RunRe
   const std::string ranges = fmt::format(
       "the external range {:.9g} .. {:.9g} s (column '{}' x {:g} + offset {:g} s) and the {} "
       "run's recorded range {:.9g} .. {:.9g} s",
-      ext_begin, ext_end, ext.time_column, ext.time_scale, offset, run.engine, run_begin,
-      run_end);
+      ext_begin, ext_end, ext.time_column, ext.time_scale, offset, run.engine, run_begin, run_end);
   if (!covers && !ext.options.allow_partial) {
     throw ConfigError(fmt::format(
         "{}: {}: the external range does not cover the run's (to within the external sample "
         "interval {:g} s); give --time-offset SECONDS to align them (run time = external time "
         "+ offset), or --allow-partial to compare over the overlap{}",
         file, ranges, spacing,
-        window_end > window_begin
-            ? fmt::format(" {:.9g} .. {:.9g} s", window_begin, window_end)
-            : std::string(" (there is none)")));
+        window_end > window_begin ? fmt::format(" {:.9g} .. {:.9g} s", window_begin, window_end)
+                                  : std::string(" (there is none)")));
   }
 
   // The external samples in the run's range: the reference; the run interpolated there.
@@ -426,10 +430,11 @@ ExternalComparison CompareWithExternal(const ExternalReference& ext, const RunRe
     }
   }
   if (rr.rows() < 2) {
-    throw ConfigError(fmt::format("{}: {}: {} external sample(s) in the run's range; at least 2 "
-                                  "are needed to compare (check --time-offset and the time "
-                                  "column's scale)",
-                                  file, ranges, rr.rows()));
+    throw ConfigError(
+        fmt::format("{}: {}: {} external sample(s) in the run's range; at least 2 "
+                    "are needed to compare (check --time-offset and the time "
+                    "column's scale)",
+                    file, ranges, rr.rows()));
   }
 
   // A run recorded more coarsely than the file is interpolated between its rows: say so.
@@ -442,9 +447,10 @@ ExternalComparison CompareWithExternal(const ExternalReference& ext, const RunRe
         run_spacing, spacing, spacing));
   }
   if (!covers) {
-    er.warnings.push_back(fmt::format("partial comparison (--allow-partial): {} do not cover "
-                                      "each other; compared over {:.9g} .. {:.9g} s only",
-                                      ranges, rr.time.front(), rr.time.back()));
+    er.warnings.push_back(
+        fmt::format("partial comparison (--allow-partial): {} do not cover "
+                    "each other; compared over {:.9g} .. {:.9g} s only",
+                    ranges, rr.time.front(), rr.time.back()));
   }
 
   TubeOptions o;
@@ -484,9 +490,9 @@ ExternalComparison CompareWithExternal(const ExternalReference& ext, const RunRe
   std::vector<std::string> map_text;
   for (const ChannelMap& m : ext.maps) {
     maps.push_back({{"channel", m.channel}, {"column", m.column}, {"scale", m.scale}});
-    map_text.push_back(m.scale == 1 ? fmt::format("`{}` = `{}`", m.channel, m.column)
-                                    : fmt::format("`{}` = {:.17g} x `{}`", m.channel, m.scale,
-                                                  m.column));
+    map_text.push_back(m.scale == 1
+                           ? fmt::format("`{}` = `{}`", m.channel, m.column)
+                           : fmt::format("`{}` = {:.17g} x `{}`", m.channel, m.scale, m.column));
   }
   const std::string sep = ext.separator == '\t' ? std::string("\t") : std::string(1, ext.separator);
   er.external = {{"file", file},
@@ -507,14 +513,15 @@ ExternalComparison CompareWithExternal(const ExternalReference& ext, const RunRe
                  {"partial", !covers}};
   er.external_markdown = fmt::format(
       "External reference `{}` (FNV-1a {}, {} rows, separator {}): run time = `{}` x {:g} s "
-      "+ offset ({:g} s); map {}. Interpolation: {}. External range {:.9g} .. {:.9g} s, run {:.9g} .. "
+      "+ offset ({:g} s); map {}. Interpolation: {}. External range {:.9g} .. {:.9g} s, run {:.9g} "
+      ".. "
       "{:.9g} s; compared {} samples over {:.9g} .. {:.9g} s{}{}.",
       file, ext.csv_hash, ext.time.size(), SeparatorName(ext.separator), ext.time_column,
       ext.time_scale, offset, fmt::join(map_text, ", "), kInterpolation, ext_begin, ext_end,
       run_begin, run_end, rr.rows(), rr.time.front(), rr.time.back(),
-      outside > 0 ? fmt::format(" ({} external samples outside the run's range not compared)",
-                                outside)
-                  : std::string(),
+      outside > 0
+          ? fmt::format(" ({} external samples outside the run's range not compared)", outside)
+          : std::string(),
       covers ? std::string() : std::string(" (partial: --allow-partial)"));
   return out;
 }

@@ -44,27 +44,27 @@ ChannelMap ParseChannelMap(const std::string& text, const std::vector<std::strin
 
 /// What the user gives on the command line.
 struct ExternalOptions {
-  std::string file;                ///< The CSV file.
-  std::vector<std::string> maps;   ///< Each CHANNEL=COLUMN[*SCALE]; at least one.
-  std::string time_column;         ///< NAME[*SCALE] (scale into seconds); "" = `time`, else
-                                   ///< `Time`, else `t`.
-  double time_offset = 0;          ///< s, added to the (scaled) external time; finite.
-  bool allow_partial = false;      ///< Compare over the overlap of the two time ranges only.
+  std::string file;               ///< The CSV file.
+  std::vector<std::string> maps;  ///< Each CHANNEL=COLUMN[*SCALE]; at least one.
+  std::string time_column;        ///< NAME[*SCALE] (scale into seconds); "" = `time`, else
+                                  ///< `Time`, else `t`.
+  double time_offset = 0;         ///< s, added to the (scaled) external time; finite.
+  bool allow_partial = false;     ///< Compare over the overlap of the two time ranges only.
 };
 
 /// The external file as read: the time column and the mapped columns, scaled.
 struct ExternalReference {
   ExternalOptions options;
-  std::string csv_hash;                ///< Fnv1a64Hex of the file's bytes.
+  std::string csv_hash;  ///< Fnv1a64Hex of the file's bytes.
   char separator = ',';
-  std::vector<std::string> columns;    ///< Every header name, in file order.
-  std::string time_column;             ///< The time column's name.
-  double time_scale = 1;               ///< s per time-column unit.
+  std::vector<std::string> columns;  ///< Every header name, in file order.
+  std::string time_column;           ///< The time column's name.
+  double time_scale = 1;             ///< s per time-column unit.
   std::vector<ChannelMap> maps;
-  std::vector<double> time;            ///< File time x time_scale (s), without the offset.
+  std::vector<double> time;                 ///< File time x time_scale (s), without the offset.
   std::vector<std::vector<double>> values;  ///< values[m][row] = scale_m x column_m (channel
                                             ///< unit).
-  std::vector<std::size_t> lines;      ///< The file's (1-based) line of each row.
+  std::vector<std::size_t> lines;           ///< The file's (1-based) line of each row.
 };
 
 /// Reads `options.file` and parses `options.maps` against its header. Throws ConfigError naming

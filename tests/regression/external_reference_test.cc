@@ -94,8 +94,8 @@ const std::vector<ExportColumn> kColumns = {
 
 /// The maps of kColumns.
 std::vector<std::string> Maps() {
-  return {"--map", "r/plant/output=ref", "--map", "y/plant/output=out", "--map",
-          "u/plant/input=cmd"};
+  return {"--map", "r/plant/output=ref", "--map", "y/plant/output=out",
+          "--map", "u/plant/input=cmd"};
 }
 
 /// A case folder with the CLI LTI base scenario (cli_lti: 0.05 s on the reference engine,
@@ -137,9 +137,10 @@ json Engine(const AgainstCase& c) {
   return ReadJson(c.out + "/cli_lti/regression.json").at("engines").at("reference");
 }
 
-TEST_CASE("check --against passes the run's own signals re-exported under other names and "
-          "a time offset",
-          "[regression][external]") {
+TEST_CASE(
+    "check --against passes the run's own signals re-exported under other names and "
+    "a time offset",
+    "[regression][external]") {
   const AgainstCase c = MakeCase("own");
   // Another tool's time origin: its clock reads 0.5 s at the run's t = 0.
   const std::string text = Export(c.signals, "t_s", kColumns, 0.5);
@@ -189,9 +190,9 @@ TEST_CASE("check --against reads a semicolon file with quoted names and scaled u
           "[regression][external]") {
   const AgainstCase c = MakeCase("units");
   // Time in milliseconds, the output in degrees, ';' separated, names quoted, a BOM and CR-LF.
-  std::string text = Export(c.signals, "\"t_ms\"",
-                            {{"\"q_deg\"", "y/plant/output", 180 / M_PI}, {"\"u\"", "u/plant/input"}},
-                            0, 1000, ';');
+  std::string text = Export(
+      c.signals, "\"t_ms\"",
+      {{"\"q_deg\"", "y/plant/output", 180 / M_PI}, {"\"u\"", "u/plant/input"}}, 0, 1000, ';');
   std::string crlf = "\xEF\xBB\xBF";
   for (char ch : text) crlf += ch == '\n' ? std::string("\r\n") : std::string(1, ch);
   const std::string csv = WriteText(c.dir + "/ext.csv", crlf);
@@ -205,8 +206,8 @@ TEST_CASE("check --against reads a semicolon file with quoted names and scaled u
   CHECK(x.at("time_scale") == 0.001);
   CHECK(x.at("map")[0].at("scale") == 0.017453292519943295);
   // Without the degree scale the output is 57 times too large: a failure, not a pass.
-  const CliResult w = Against(c, c.folder, csv,
-                              {"--map", "y/plant/output=q_deg", "--time-column", "t_ms*0.001"});
+  const CliResult w =
+      Against(c, c.folder, csv, {"--map", "y/plant/output=q_deg", "--time-column", "t_ms*0.001"});
   INFO(w.output);
   CHECK(w.code == 1);
   CHECK(Contains(w.output, "outside: y/plant/output at t = "));
@@ -215,10 +216,10 @@ TEST_CASE("check --against reads a semicolon file with quoted names and scaled u
 TEST_CASE("check --against fails a column scaled by 1.01 and names that channel",
           "[regression][external]") {
   const AgainstCase c = MakeCase("scaled");
-  const std::string csv = WriteText(
-      c.dir + "/ext.csv",
-      Export(c.signals, "time",
-             {{"ref", "r/plant/output"}, {"out", "y/plant/output", 1.01}, {"cmd", "u/plant/input"}}));
+  const std::string csv = WriteText(c.dir + "/ext.csv", Export(c.signals, "time",
+                                                               {{"ref", "r/plant/output"},
+                                                                {"out", "y/plant/output", 1.01},
+                                                                {"cmd", "u/plant/input"}}));
   const CliResult k = Against(c, c.folder, csv, Maps());
   INFO(k.output);
   CHECK(k.code == 1);
@@ -292,6 +293,55 @@ TEST_CASE("check --against interpolates the run linearly at the external sample 
   CHECK(Engine(c).at("external").at("compared_rows") == t.size() - 1);
 }
 
+TEST_CASE("check --against interpolates the run, so a finer run passes a coarser file and a "
+          "coarser run is warned about",
+          "[regression][external]") {
+  const AgainstCase coarse = MakeCase("grid_coarse");  // recorded every 2 ms
+  const AgainstCase fine = MakeCase("grid_fine", {"--set", "record.period=0.001"});
+  const std::vector<std::string> same_names = {"--map", "y/plant/output=y/plant/output", "--map",
+                                               "r/plant/output=r/plant/output"};
+  // The 1 ms run at the 2 ms file's samples: its own rows (every other one), exact.
+  const CliResult f = Against(fine, fine.folder, coarse.folder + "/signals.csv", same_names);
+  INFO(f.output);
+  CHECK(f.code == 0);
+  CHECK_FALSE(Contains(f.output, "warning"));
+  // The 2 ms run at the 1 ms file's samples: interpolated between its rows, also across the
+  // reference step at 0.01 s (r = 0.5 at 0.009 s where the file holds 0): outside the tight
+  // tube, with the warning that says why and what to change.
+  const CliResult c = Against(coarse, coarse.folder, fine.folder + "/signals.csv", same_names);
+  INFO(c.output);
+  CHECK(c.code == 1);
+  CHECK(Contains(c.output, "warning: the run is recorded every 0.002 s, the external file every "
+                           "0.001 s"));
+  CHECK(Contains(c.output, "record.period=0.001"));
+  CHECK(Contains(c.output, "outside: r/plant/output at t = 0.009 s"));
+}
+
+TEST_CASE("check --against fails a run that diverged, also from its run folder",
+          "[regression][external]") {
+  // cli_unstable diverges near 0.45 s of its 1 s; the file is its own finite rows.
+  const std::string dir = CaseDir("external_diverged");
+  const std::string file = WriteText(dir + "/u.toml", UnstableText());
+  REQUIRE(Cli({"run", file, "--out", dir + "/runs"}).code == 1);
+  const std::string folder = dir + "/runs/cli_unstable/reference";
+  std::istringstream in(ReadText(folder + "/signals.csv"));
+  std::string text;
+  for (std::string line; std::getline(in, line);) {
+    if (!Contains(line, "nan") && !Contains(line, "inf")) text += line + "\n";
+  }
+  const std::string csv = WriteText(dir + "/ext.csv", text);
+  for (const std::string& target : {folder, file}) {
+    INFO(target);
+    const CliResult k = Cli({"check", target, "--against", csv, "--map",
+                             "y/plant/output=y/plant/output", "--out", dir + "/out"});
+    INFO(k.output);
+    CHECK(k.code == 1);
+    CHECK(Contains(k.output, "the run diverged at t = 0.4"));
+    const json r = ReadJson(dir + "/out/cli_unstable/regression.json");
+    CHECK(r.at("engines").at("reference").at("diverged") == true);
+  }
+}
+
 TEST_CASE("check --against compares a partial range only with --allow-partial",
           "[regression][external]") {
   const AgainstCase c = MakeCase("partial");
@@ -319,17 +369,18 @@ TEST_CASE("check --against compares a partial range only with --allow-partial",
   CHECK(e.at("external").at("compared_rows") == 16);  // 0.02, 0.022, ..., 0.05
   CHECK(Contains(e.at("warnings")[0].get<std::string>(), "partial comparison"));
   // The overlap is compared for real: the output and command columns swapped fail.
-  const std::string scaled = WriteText(
-      c.dir + "/late_scaled.csv", Replace(cut, "time,ref,out,cmd", "time,ref,cmd,out"));
+  const std::string scaled =
+      WriteText(c.dir + "/late_scaled.csv", Replace(cut, "time,ref,out,cmd", "time,ref,cmd,out"));
   const CliResult f = Against(c, c.folder, scaled, Join(Maps(), {"--allow-partial"}));
   INFO(f.output);
   CHECK(f.code == 1);
   CHECK(Contains(f.output, "outside: y/plant/output"));
 }
 
-TEST_CASE("check --against exits 2 on bad files and options naming the file and the line or "
-          "column",
-          "[regression][external]") {
+TEST_CASE(
+    "check --against exits 2 on bad files and options naming the file and the line or "
+    "column",
+    "[regression][external]") {
   const AgainstCase c = MakeCase("bad");
   const std::string good = Export(c.signals, "time", kColumns);
   const std::string good_csv = WriteText(c.dir + "/good.csv", good);
