@@ -85,12 +85,13 @@ void RefuseOutAroundFolder(const GoldenArgs& args, const std::string& scenario) 
 
 /// The tube size: --tolerance, else the scenario's [report] regression_tolerance.
 double ToleranceOf(const GoldenArgs& args, const Scenario& s) {
-  if (args.tolerance != 0 && !(args.tolerance > 0 && std::isfinite(args.tolerance))) {
+  if (!args.tolerance_given) return s.report.regression_tolerance;
+  if (!(args.tolerance > 0 && std::isfinite(args.tolerance))) {
     throw ConfigError(fmt::format("--tolerance {}: expected a finite relative tube size > 0 "
                                   "(e.g. 0.002 same build, 0.05 against a hardware log)",
                                   args.tolerance));
   }
-  return args.tolerance > 0 ? args.tolerance : s.report.regression_tolerance;
+  return args.tolerance;
 }
 
 /// Prints one engine's outcome and judges it.

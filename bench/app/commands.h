@@ -86,7 +86,8 @@ struct GoldenArgs {
   std::string references_dir;  ///< "" = DefaultReferenceDir(ScenarioDir()).
   std::vector<std::string> overrides;  ///< --set key.path=value.
   std::string out_dir = "out/check";   ///< check only: OUT/<scenario>/.
-  double tolerance = 0;  ///< check only: --tolerance (-), > 0; 0 = [report] regression_tolerance.
+  double tolerance = 0;  ///< check only: --tolerance (-), > 0 (if tolerance_given).
+  bool tolerance_given = false;  ///< Else [report] regression_tolerance is the tube size.
   // check --against (bench/run/external_reference.h): an external CSV instead of the stored
   // references.
   std::string against;                ///< The CSV file; "" = the stored references.

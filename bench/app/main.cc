@@ -136,7 +136,8 @@ int Main(int argc, char** argv) {
   check->add_option("--set", check_args.overrides, "override a scenario key")->take_all();
   check->add_option("--out", check_args.out_dir, "output directory (default out/check/)");
   check->add_option("--tolerance", check_args.tolerance,
-                    "relative tube size (default: the scenario's [report] regression_tolerance)");
+                    "relative tube size (default: the scenario's [report] regression_tolerance)")
+      ->each([&check_args](const std::string&) { check_args.tolerance_given = true; });
   check->add_option("--against", check_args.against,
                     "an external reference CSV (MATLAB/Simulink export, hardware log) instead "
                     "of the stored references");

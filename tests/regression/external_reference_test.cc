@@ -406,6 +406,9 @@ TEST_CASE(
   SECTION("a mapped channel the run does not record") {
     CheckExit2(Against(c, c.folder, good_csv, {"--map", "y/joint1/angle=out"}),
                {good_csv, "y/joint1/angle", "does not record", "y/plant/output"});
+    // From the scenario file: the run is made, then the map fails; its run folder is not kept.
+    CheckExit2(Against(c, c.file, good_csv, {"--map", "y/joint1/angle=out"}),
+               {good_csv, "y/joint1/angle", "does not record"});
   }
   SECTION("no time column") {
     const std::string csv =
@@ -487,7 +490,27 @@ TEST_CASE(
                {"--tolerance", "> 0"});
   }
   CHECK(fs::exists(c.out + "/cli_lti/regression.json") == writes);
+  CHECK(fs::exists(c.out) == writes);
   CHECK(PartialFiles(c.dir).empty());
+}
+
+TEST_CASE("check --tolerance replaces the scenario's regression_tolerance for stored references "
+          "too",
+          "[regression][external]") {
+  const AgainstCase c = MakeCase("tolerance");
+  const std::string refs = c.dir + "/refs";
+  REQUIRE(Cli({"bless", c.file, "--references", refs}).code == 0);
+  const std::vector<std::string> base = {"check", c.file, "--references", refs, "--out", c.out,
+                                         "--set", "controller.params.k=5.05"};
+  // A 1 % gain change leaves the 0.002 tube and stays inside a 0.05 one.
+  const CliResult tight = Cli(base);
+  INFO(tight.output);
+  CHECK(tight.code == 1);
+  const CliResult wide = Cli(Join(base, {"--tolerance", "0.05"}));
+  INFO(wide.output);
+  CHECK(wide.code == 0);
+  CHECK(Contains(wide.output, "tolerance 0.05 differs from the 0.002 recorded at the bless"));
+  CheckExit2(Cli(Join(base, {"--tolerance", "0"})), {"--tolerance 0", "> 0"});
 }
 
 }  // namespace
