@@ -453,6 +453,7 @@ std::vector<std::string> WriteRegression(const std::vector<EngineRegression>& re
   j["scenario"] = scenario_name;
   j["passed"] = passed;
   const bool external = !results.empty() && !results.front().external.is_null();
+  j["reference_kind"] = external ? "external" : "stored";
   std::string md = fmt::format(
       "# Regression: {}\n\n{} by the csv-compare tube: a rectangle of "
       "half-width tol x max(time range, |t_min|) and half-height tol x max(value range, "

@@ -152,6 +152,7 @@ TEST_CASE(
   CHECK(Contains(k.output, "pass (3/3 channels"));
   const json r = ReadJson(c.out + "/cli_lti/regression.json");
   CHECK(r.at("passed") == true);
+  CHECK(r.at("reference_kind") == "external");
   const json e = Engine(c);
   const json& x = e.at("external");
   CHECK(x.at("file") == csv);
