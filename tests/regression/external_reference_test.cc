@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "bench/core/error.h"
+#include "bench/run/external_reference.h"
 #include "bench/run/golden.h"
 #include "tests/cli/cli_test_util.h"
 
@@ -512,6 +514,38 @@ TEST_CASE("check --tolerance replaces the scenario's regression_tolerance for st
   CHECK(wide.code == 0);
   CHECK(Contains(wide.output, "tolerance 0.05 differs from the 0.002 recorded at the bless"));
   CheckExit2(Cli(Join(base, {"--tolerance", "0"})), {"--tolerance 0", "> 0"});
+}
+
+TEST_CASE("ReadExternalReference reads tab files with comments, quotes and scaled columns",
+          "[regression][external]") {
+  const std::string dir = CaseDir("external_reader");
+  // Tab-separated; a quoted name holding the other separators; a '#' preamble, a blank line.
+  const std::string file = WriteText(
+      dir + "/log.tsv",
+      "# logger v2, 1 kHz\n\n\"t\"\t\"q,1;a\"\tq*2\tnotes\n0\t1\t2\tstart\n0.001\t\"3\"\t4\t\n"
+      "0.001\t5\t6\tsame time\n");
+  ExternalOptions o;
+  o.file = file;
+  o.maps = {"y/a=q,1;a*0.5", "y/b=q*2"};
+  const ExternalReference ext = ReadExternalReference(o);
+  CHECK(ext.separator == '\t');
+  CHECK(ext.columns == std::vector<std::string>{"t", "q,1;a", "q*2", "notes"});
+  CHECK(ext.time_column == "t");
+  CHECK(ext.time == std::vector<double>{0, 0.001, 0.001});
+  CHECK(ext.lines == std::vector<std::size_t>{4, 5, 6});
+  REQUIRE(ext.maps.size() == 2);
+  CHECK(ext.maps[0].column == "q,1;a");
+  CHECK(ext.maps[0].scale == 0.5);
+  CHECK(ext.values[0] == std::vector<double>{0.5, 1.5, 2.5});
+  CHECK(ext.maps[1].column == "q*2");  // a column's own name is taken whole
+  CHECK(ext.maps[1].scale == 1);
+  CHECK(ext.values[1] == std::vector<double>{2, 4, 6});
+  CHECK(ext.csv_hash == Fnv1a64Hex(ReadText(file)));
+  // loopbench channel names hold '/': a column may too.
+  const ChannelMap m = ParseChannelMap("y/plant/output=y/plant/output*2", {"y/plant/output"});
+  CHECK(m.column == "y/plant/output");
+  CHECK(m.scale == 2);
+  CHECK_THROWS_AS(ParseChannelMap("y/a=b*0", {"b"}), ConfigError);
 }
 
 }  // namespace
