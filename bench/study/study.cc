@@ -283,9 +283,12 @@ StudyResult RunStudy(const StudyOptions& opt) {
   const size_t nc = study.controllers.size();
   const std::string nominal = NominalScenario(study);
   std::vector<Scenario> bases;
-  // The nominal base of controller k: its `set`, its `tune_set` (tuning only), then --set.
+  // The nominal base of controller k: without a study `scenario` the first case with its
+  // `set`, then the controller's `set`, its `tune_set` (tuning only), then --set.
   const auto tuning_overrides = [&](size_t k) {
-    std::vector<std::string> ov = study.controllers[k].set;
+    std::vector<std::string> ov;
+    if (study.scenario.empty() && !study.cases.empty()) ov = study.cases.front().set;
+    ov.insert(ov.end(), study.controllers[k].set.begin(), study.controllers[k].set.end());
     ov.insert(ov.end(), study.controllers[k].tune_set.begin(),
               study.controllers[k].tune_set.end());
     ov.insert(ov.end(), opt.overrides.begin(), opt.overrides.end());
@@ -306,6 +309,20 @@ StudyResult RunStudy(const StudyOptions& opt) {
                                     study.controllers[k].label, nominal, e.what()));
     }
     if (study.layout == "step") CheckStep(study, bases.back(), "the base scenario " + nominal);
+  }
+  // Tuner options that depend on the plant (pid `tune.loops`) are configuration: checked on
+  // the base each controller is tuned on, before anything runs.
+  for (size_t k = 0; k < nc; ++k) {
+    const StudyController& c = study.controllers[k];
+    const TunerEntry* tuner = FindTunerEntry(c.tune);
+    if (!tuner || !tuner->check_on_scenario) continue;
+    try {
+      tuner->check_on_scenario(c.options, bases[k]);
+    } catch (const ConfigError& e) {
+      const std::string key = fmt::format("controllers[{}].options", k);
+      throw ConfigError(fmt::format("{}: {} (controller '{}'): {}", study.Where(key), key,
+                                    c.label, e.what()));
+    }
   }
   const Scenario& base = bases.front();
   const std::vector<Condition> points = GridOf(study);

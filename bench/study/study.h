@@ -489,9 +489,21 @@ struct StudyMetrics {
 StudyMetrics ComputeStudyMetrics(const Recording& rec, bool diverged,
                                  const StudyMetricOptions& options);
 
-/// The "% reduction" of a metrics table: 100 (baseline - value) / baseline (positive = the
-/// controller lowered the metric). NaN when either is not finite or the baseline is 0.
+/// Below this ratio |baseline| / |value| a "% reduction" is not shown: it would be below
+/// -9900 % and say more about how close to 0 the baseline happens to be (an overshoot of
+/// 0.002 % against one of 17.6 % reads -880000 %) than about the controller. table.md shows
+/// the absolute difference value - baseline instead (ReductionCell).
+inline constexpr double kReductionMinBaselineRatio = 0.01;
+
+/// The "% reduction" of a metrics table: 100 (|baseline| - |value|) / |baseline| (positive =
+/// the controller lowered the metric's magnitude). NaN when either is not finite, the baseline
+/// is 0, or |baseline| < kReductionMinBaselineRatio |value|.
 double ReductionPercent(double baseline, double value);
+
+/// The % reduction cell of table.md: ReductionPercent with one decimal; where it is NaN but
+/// both values are finite (a baseline near 0), "Δ " and the signed difference
+/// (value - baseline) * scale in the display unit, 4 significant digits; else "n/a".
+std::string ReductionCell(double baseline, double value, double scale);
 
 /// `loopbench study` options.
 struct StudyOptions {

@@ -100,12 +100,20 @@ std::string NominalScenario(const Study& study) {
 }
 
 double ReductionPercent(double baseline, double value) {
-  if (!std::isfinite(baseline) || !std::isfinite(value) || baseline == 0) {
+  if (!std::isfinite(baseline) || !std::isfinite(value) || baseline == 0 ||
+      std::abs(baseline) < kReductionMinBaselineRatio * std::abs(value)) {
     return std::numeric_limits<double>::quiet_NaN();
   }
   // Of the magnitudes: a signed metric (a final error of either sign) reads as how much
   // smaller it is; for a non-negative metric this is 100 (baseline - value) / baseline.
   return 100 * (std::abs(baseline) - std::abs(value)) / std::abs(baseline);
+}
+
+std::string ReductionCell(double baseline, double value, double scale) {
+  const double pct = ReductionPercent(baseline, value);
+  if (std::isfinite(pct)) return fmt::format("{:.1f}", pct);
+  if (!std::isfinite(baseline) || !std::isfinite(value) || value == baseline) return "n/a";
+  return fmt::format("Δ {:+.4g}", (value - baseline) * scale);
 }
 
 std::string Study::MetricLabel(size_t i) const {

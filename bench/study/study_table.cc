@@ -191,8 +191,11 @@ std::string StudyMetricsTableMd(const Study& study, const std::vector<Condition>
   md += base == SIZE_MAX
             ? std::string(".\n\n")
             : fmt::format(", each after the first with its % reduction against {} = 100 (|{}| - "
-                          "|controller|) / |{}| (positive: smaller in magnitude than {}).\n\n",
-                          study.baseline, study.baseline, study.baseline, study.baseline);
+                          "|controller|) / |{}| (positive: smaller in magnitude than {}); where "
+                          "|{}| is below {:g} % of |controller| the cell is \"Δ\" and the "
+                          "difference controller - {} in the row's unit.\n\n",
+                          study.baseline, study.baseline, study.baseline, study.baseline,
+                          study.baseline, 100 * kReductionMinBaselineRatio, study.baseline);
   const std::vector<std::string> titles = ShownTitles(study);
   for (size_t c = 0; c < points.size(); ++c) {
     const std::vector<const StudyRow*> by = RowsOfCondition(rows, c, nc);
@@ -244,9 +247,7 @@ std::string StudyMetricsTableMd(const Study& study, const std::vector<Condition>
                              : std::numeric_limits<double>::quiet_NaN();
         md += " " + MetricCell(v * scale) + " |";
         if (base != SIZE_MAX && k != base) {
-          const double pct = ReductionPercent(b, v);
-          md += " " + (std::isfinite(pct) ? fmt::format("{:.1f}", pct) : std::string("n/a")) +
-                " |";
+          md += " " + ReductionCell(b, v, scale) + " |";
         }
       }
       md += "\n";

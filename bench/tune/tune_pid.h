@@ -4,6 +4,7 @@
 /// (bench/tune/pid_rules.h) give a tuned `pid` controller, a PidParams written by its
 /// Serialize. Outputs, options and sources: bench/tune/README.md.
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -17,29 +18,40 @@
 
 namespace lb {
 
-/// What `tune pid` found on one scenario.
+/// What `tune pid` found on one scenario: one loop, or with `tune.loops` every loop named
+/// (decentralized tuning: each loop's own experiments and rule, one `pid` with all of them).
 struct PidTuning {
-  UltimateGainResult result;
+  std::vector<UltimateGainResult> results;  ///< Per loop tuned, in the order tuned.
   PidRule rule;
-  PidGains gains;              ///< The rule's settings, unrounded.
-  PidParams params;            ///< TunedPidParams of the gains.
-  TunedController controller;  ///< "pid" with `params` at the base's period and latency.
+  std::vector<PidGains> gains;  ///< The rule's settings per loop, unrounded.
+  PidParams params;             ///< TunedPidParams of the gains.
+  TunedController controller;   ///< "pid" with `params` at the base's period and latency.
 };
 
 /// The `pid` parameters of `gains` (k, ti, td, b, c, n rounded to kTunedDigits; the other keys
 /// at their defaults), with an explicit loop when the model has more than one command.
 PidParams TunedPidParams(const UltimateGainResult& result, const PidGains& gains);
+/// The same for several loops (one entry per loop in k, ti, td, b, c, n; explicit loops when
+/// there are several or TunedPidParams would write one).
+PidParams TunedPidParams(const std::vector<UltimateGainResult>& results,
+                         const std::vector<PidGains>& gains);
 
-/// FindUltimateGain on `base`, the rule, and the controller (provenance: scenario, K_u, T_u,
-/// method, loop, rule and its source). Throws ConfigError as FindUltimateGain and FindPidRule.
+/// Called when the experiments of a loop begin (index, reference channel), for printing.
+using PidLoopProgress = std::function<void(size_t, const std::string&)>;
+
+/// FindUltimateGain on `base` for each loop of PerLoopOptions (one, or those of `tune.loops`),
+/// the rule per loop, and the controller (provenance: scenario, per loop K_u, T_u, method and
+/// the loop, the rule and its source). Throws ConfigError as PerLoopOptions, FindUltimateGain
+/// and FindPidRule.
 PidTuning TunePid(const Scenario& base, const std::string& rule,
                   const UltimateGainOptions& options,
-                  const UltimateGainProgress& progress = nullptr);
+                  const UltimateGainProgress& progress = nullptr,
+                  const PidLoopProgress& on_loop = nullptr);
 
-/// tune.json of `loopbench tune pid` without the verification: scenario, file, method, loop,
-/// ku, tu, bracket, note, rule, gains, experiments (the log).
-nlohmann::ordered_json PidTuneJson(const Scenario& base, const UltimateGainResult& result,
-                                   const PidRule& rule, const PidGains& gains);
+/// tune.json of `loopbench tune pid` without the verification: scenario, file, method; for one
+/// loop: loop, ku, tu, bracket, note, rule, gains, experiments (the log); for several: rule and
+/// `loops`, one object per loop with loop, ku, tu, bracket, note, gains, experiments.
+nlohmann::ordered_json PidTuneJson(const Scenario& base, const PidTuning& tuning);
 
 /// The CLI entry of `loopbench tune pid`: loads the scenario (with `--set` overrides), tunes
 /// (one line per experiment: K, classification, decay ratio), writes

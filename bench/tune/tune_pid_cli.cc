@@ -20,6 +20,7 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
   FindPidRule(rule_name);
   ValidateUltimateGainOptions(options);
   const Scenario base = LoadScenario(scenario_path, overrides);
+  PerLoopOptions(base, options);  // an unknown tune.loops entry is a configuration error (exit 2)
   fmt::print("{}: {}\n", base.name, base.source_file);
   fmt::print("  tune pid: {} ", options.method);
   if (options.method == "relay") {
@@ -45,7 +46,12 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
   Verdicts verdicts;
   PidTuning t;
   try {
-    t = TunePid(base, rule_name, options, print);
+    const auto loop_header = [&](size_t i, const std::string& reference) {
+      fmt::print("  loop {} ({}):\n", i + 1, reference);
+      n = 0;
+    };
+    t = TunePid(base, rule_name, options, print,
+                options.loops.empty() ? nullptr : PidLoopProgress(loop_header));
   } catch (const NoDesignError& e) {
     // The experiments ran and found no ultimate gain: a result (exit 1), kept in tune.json.
     nlohmann::ordered_json j = JsonVersionFields();
@@ -55,17 +61,19 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
     return EndWithoutDesign(e, std::move(j), &stage, where, &verdicts);
   }
   verdicts.Pass();
-  const UltimateGainResult& res = t.result;
-  fmt::print("  K_u = {:.7g}, T_u = {:.7g} s ({} experiments; loop {} -> {} -> {})\n", res.ku,
-             res.tu, res.experiments, res.reference, res.measurement, res.command);
-  if (!res.note.empty()) fmt::print("  note: {}\n", res.note);
-  const PidGains& g = t.gains;
-  fmt::print("  rule {} ({}): {}\n  -> k = {:.7g}, ti = {:.7g} s, td = {:.7g} s\n", t.rule.name,
-             t.rule.structure, t.rule.formula, g.k, g.ti, g.td);
+  for (size_t i = 0; i < t.results.size(); ++i) {
+    const UltimateGainResult& res = t.results[i];
+    fmt::print("  K_u = {:.7g}, T_u = {:.7g} s ({} experiments; loop {} -> {} -> {})\n", res.ku,
+               res.tu, res.experiments, res.reference, res.measurement, res.command);
+    if (!res.note.empty()) fmt::print("  note: {}\n", res.note);
+    const PidGains& g = t.gains[i];
+    fmt::print("  rule {} ({}): {}\n  -> k = {:.7g}, ti = {:.7g} s, td = {:.7g} s\n", t.rule.name,
+               t.rule.structure, t.rule.formula, g.k, g.ti, g.td);
+  }
 
   WriteControllerFile(t.controller, dir);
   nlohmann::ordered_json j = JsonVersionFields();
-  j.update(PidTuneJson(base, res, t.rule, g));
+  j.update(PidTuneJson(base, t));
 
   // Verification: the scenario with the tuned controller.
   const Scenario tuned = WithController(base, t.controller.controller,

@@ -65,6 +65,9 @@ struct TunerEntry {
   std::function<std::vector<ParamRow>()> describe;
   /// Parses and checks "key=value" options; throws ConfigError naming tune.<key>.
   std::function<void(const std::vector<std::string>&)> check_options;
+  /// Checks "key=value" options against the scenario the tuner will experiment on, before
+  /// anything runs (pid: the loops `tune.loops` names exist); may be empty. Throws ConfigError.
+  std::function<void(const std::vector<std::string>&, const Scenario&)> check_on_scenario;
   /// Tunes once (a study's tuning): progress lines, no files.
   std::function<TuneOutcome(const TuneRequest&)> tune;
   /// The CLI command: tunes, prints, writes OUT/<scenario>/tune_<name>/ (controller.toml,

@@ -25,6 +25,12 @@ void UltimateGainOptions::Validate() const {
   for (auto [key, v] : {std::pair{"step", step}, std::pair{"relay_bias", relay_bias}}) {
     if (!std::isfinite(v)) throw ConfigError(fmt::format("tune.{} = {:g}: must be finite", key, v));
   }
+  if (!loops.empty() && !(reference.empty() && measurement.empty() && command.empty())) {
+    throw ConfigError(fmt::format(
+        "tune.loops = '{}': not combined with tune.reference, tune.measurement, tune.command "
+        "(each loop is the element's reference, measurement and command)",
+        loops));
+  }
 }
 
 void ValidateUltimateGainOptions(const UltimateGainOptions& options) {
@@ -35,17 +41,96 @@ std::string ScenarioFile(const Scenario& s) {
   return s.source_file.empty() ? s.name : s.source_file;
 }
 
-TuneLoop ResolveTuneLoop(const Scenario& base, const UltimateGainOptions& o) {
+namespace {
+
+/// The base's model, for its channel layouts.
+std::unique_ptr<Model> BaseModel(const Scenario& base) {
   const ModelEntry entry = FindModel(base.model.type);
-  std::unique_ptr<Model> model;
   try {
-    model = MakeModel(entry, base.model.params,
-                      ModelBuild{base.physics.engine, base.physics.step, base.physics.options,
-                                 base.seed});
+    return MakeModel(entry, base.model.params,
+                     ModelBuild{base.physics.engine, base.physics.step, base.physics.options,
+                                base.seed});
   } catch (const ConfigError& e) {
     throw ConfigError(
         fmt::format("{}: [model] {}: {}", ScenarioFile(base), base.model.type, e.what()));
   }
+}
+
+/// The first reference r/E/q of `base` (alphabetical) whose measurement y/E/q exists, or "".
+std::string FirstReferenceOf(const Scenario& base, const SignalLayout& ys,
+                             const std::string& element) {
+  for (const auto& [name, spec] : base.references) {
+    const ChannelName p = SplitChannelName(name);
+    if (p.element == element && ys.Find("y/" + p.element + "/" + p.quantity) >= 0) return name;
+  }
+  return "";
+}
+
+std::string Trimmed(const std::string& s) {
+  const size_t a = s.find_first_not_of(" \t");
+  if (a == std::string::npos) return "";
+  return s.substr(a, s.find_last_not_of(" \t") - a + 1);
+}
+
+}  // namespace
+
+std::vector<std::string> TunableLoops(const Scenario& base) {
+  const std::unique_ptr<Model> model = BaseModel(base);
+  const SignalLayout& ys = model->measurements();
+  const SignalLayout& us = model->commands();
+  std::vector<std::string> out;
+  for (const auto& [name, spec] : base.references) {
+    const std::string e = SplitChannelName(name).element;
+    if (std::find(out.begin(), out.end(), e) != out.end()) continue;
+    if (FirstReferenceOf(base, ys, e).empty()) continue;
+    int commands = 0;
+    for (const Channel& c : us.channels()) commands += SplitChannelName(c.name).element == e;
+    if (commands == 1) out.push_back(e);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<UltimateGainOptions> PerLoopOptions(const Scenario& base,
+                                                const UltimateGainOptions& options) {
+  if (options.loops.empty()) return {options};
+  options.Validate();
+  const std::vector<std::string> allowed = TunableLoops(base);
+  const std::unique_ptr<Model> model = BaseModel(base);
+  std::vector<UltimateGainOptions> out;
+  std::vector<std::string> seen;
+  std::string rest = options.loops;
+  for (;;) {
+    const size_t comma = rest.find(',');
+    const std::string element = Trimmed(rest.substr(0, comma));
+    std::string allowed_list;
+    for (const std::string& a : allowed) allowed_list += (allowed_list.empty() ? "" : ", ") + a;
+    if (allowed_list.empty()) allowed_list = "(none)";
+    if (element.empty() ||
+        std::find(allowed.begin(), allowed.end(), element) == allowed.end()) {
+      throw ConfigError(fmt::format(
+          "tune.loops = '{}': {} is not a loop of {}; loops (elements with a reference "
+          "r/E/q, its measurement y/E/q and one command u/E/*): {}",
+          options.loops, element.empty() ? std::string("an empty entry") : "'" + element + "'",
+          ScenarioFile(base), allowed_list));
+    }
+    if (std::find(seen.begin(), seen.end(), element) != seen.end()) {
+      throw ConfigError(fmt::format("tune.loops = '{}': '{}' is named twice", options.loops,
+                                    element));
+    }
+    seen.push_back(element);
+    UltimateGainOptions o = options;
+    o.loops.clear();
+    o.reference = FirstReferenceOf(base, model->measurements(), element);
+    out.push_back(std::move(o));
+    if (comma == std::string::npos) break;
+    rest = rest.substr(comma + 1);
+  }
+  return out;
+}
+
+TuneLoop ResolveTuneLoop(const Scenario& base, const UltimateGainOptions& o) {
+  const std::unique_ptr<Model> model = BaseModel(base);
   const SignalLayout& ys = model->measurements();
   const SignalLayout& us = model->commands();
   TuneLoop loop;
@@ -230,6 +315,15 @@ double NextDuration(const OscillationAnalysis& a, double first, const UltimateGa
 UltimateGainResult FindUltimateGain(const Scenario& base, const UltimateGainOptions& options,
                                     const UltimateGainProgress& progress) {
   ValidateUltimateGainOptions(options);
+  if (!options.loops.empty()) {
+    const std::vector<UltimateGainOptions> per = PerLoopOptions(base, options);
+    if (per.size() != 1) {
+      throw ConfigError(fmt::format("tune.loops = '{}': FindUltimateGain measures one loop; "
+                                    "TunePid tunes several (PerLoopOptions)",
+                                    options.loops));
+    }
+    return FindUltimateGain(base, per.front(), progress);
+  }
   const TuneLoop loop = ResolveTuneLoop(base, options);
   UltimateGainResult res = options.method == "relay"
                                ? RelayExperiment(base, loop, options, progress)

@@ -46,6 +46,11 @@ struct UltimateGainOptions {
   std::string reference;    ///< r/E/q
   std::string measurement;  ///< y/E/q
   std::string command;      ///< u/E/*
+  /// Decentralized ("independent joint") tuning: comma-separated elements, e.g.
+  /// "joint1,joint2"; each loop E (the first reference r/E/q with a measurement y/E/q, and the
+  /// command of E) gets its own experiments, the other commands 0, and its own rule. "" = one
+  /// loop (reference, measurement, command). Not combined with those three.
+  std::string loops;
 
   // Relay method (the `relay` controller): u = bias ± d, switching when the error leaves the
   // band ±hysteresis.
@@ -88,6 +93,9 @@ struct UltimateGainOptions {
              "reference with a measurement y/E/q");
     a->Visit("measurement", &measurement, "-", "the loop's measurement; \"\" = y/E/q");
     a->Visit("command", &command, "-", "the loop's command; \"\" = the command of element E");
+    a->Visit("loops", &loops, "-",
+             "several loops, tuned one after the other: comma-separated elements, e.g. "
+             "joint1,joint2 (each its own experiments, the other commands 0); \"\" = one loop");
     a->Visit("relay_amplitude", &relay_amplitude, "u", "relay amplitude d", Positive());
     a->Visit("relay_hysteresis", &relay_hysteresis, "y",
              "half-width eps of the relay's hysteresis band", NonNegative());
@@ -100,6 +108,19 @@ struct UltimateGainOptions {
 
 /// Bounds, allowed values and cross-field checks of options built in code (CheckTuneOptions).
 void ValidateUltimateGainOptions(const UltimateGainOptions& options);
+
+/// The loops `tune.loops` may name on `base`: every element E with a reference r/E/q whose
+/// measurement y/E/q exists and exactly one command u/E/* (sorted). Throws ConfigError for a
+/// model that cannot be built.
+std::vector<std::string> TunableLoops(const Scenario& base);
+
+/// One options struct per loop to tune: `options` itself when `loops` is empty; else, per
+/// element of `loops` in its order, a copy with `loops` cleared and `reference` set to the
+/// element's first reference r/E/q with a measurement y/E/q. Throws ConfigError naming
+/// `tune.loops`, the value and the loops allowed (TunableLoops) for an unknown or repeated
+/// element or an empty list entry.
+std::vector<UltimateGainOptions> PerLoopOptions(const Scenario& base,
+                                                const UltimateGainOptions& options);
 
 /// One closed-loop experiment of the search.
 struct UltimateGainExperiment {

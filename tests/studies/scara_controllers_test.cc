@@ -1,8 +1,10 @@
 // The shipped SCARA controller comparison (bench/studies/scara_controllers.toml): the study file
-// parses, its TDC-PID is the scenarios' (Lee 2008, Sec. 6: omega_n = 10 rad/s, zeta = 1, the
-// well-tuned b-hat) in both cases, its given velocity-PID file installs on both bases and holds
-// exactly the gains TdcToPid derives from that TDC, and — two 2 s runs — the difference the study
-// reports between the two laws on the unloaded step: the velocity form's set-point kick.
+// parses, both cases add the same stated joint friction to the paper's frictionless arm, its
+// TDC-PID is the scenarios' (Lee 2008, Sec. 6: omega_n = 10 rad/s, zeta = 1, the well-tuned b-hat)
+// in both cases, its given velocity-PID file installs on both bases and holds exactly the gains
+// TdcToPid derives from that TDC; on the unloaded step the velocity form's set-point kick; the
+// decentralized ultimate-gain tuning finds a K_u on each joint with the friction (and none
+// without it), and its Z-N PID overshoots far more than the TDC-PID.
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -14,6 +16,8 @@
 #include "bench/scenario/scenario.h"
 #include "bench/study/study.h"
 #include "bench/study/study_steps.h"
+#include "bench/tune/tune_options.h"
+#include "bench/tune/ultimate_gain.h"
 #include "controllers/tdc/tdc.h"
 
 namespace lb {
@@ -41,6 +45,11 @@ const StudyController& ControllerLabelled(const Study& study, const std::string&
   return study.controllers.front();
 }
 
+/// Case i's scenario with the case's `set` (the study's joint friction), as the study runs it.
+Scenario CaseScenario(const Study& study, size_t i) {
+  return LoadScenario(study.cases[i].scenario, study.cases[i].set);
+}
+
 TEST_CASE("scara_controllers: the study file, its TDC-PID and the velocity PID's gains",
           "[studies]") {
   const Study study = LoadStudy(kStudy);
@@ -55,11 +64,30 @@ TEST_CASE("scara_controllers: the study file, its TDC-PID and the velocity PID's
   const StudyController& velocity = ControllerLabelled(study, "velocity PID");
   REQUIRE(velocity.tune == "given");
 
+  // Both cases: the paper's arm (the shipped scenarios are frictionless) plus the same stated
+  // viscous joint friction, 10 and 2 N*m*s/rad.
+  for (size_t i = 0; i < 2; ++i) {
+    INFO(study.cases[i].label);
+    const Scenario shipped = LoadScenario(study.cases[i].scenario);
+    CHECK(shipped.model.params["viscous1"].value<double>().value() == 0.0);
+    CHECK(shipped.model.params["viscous2"].value<double>().value() == 0.0);
+    CHECK(study.cases[i].set == std::vector<std::string>{"model.params.viscous1=10.0",
+                                                         "model.params.viscous2=2.0"});
+  }
+  // The ultimate-gain PIDs tune both joints.
+  for (const char* label : {"Z-N", "T-L"}) {
+    INFO(label);
+    CHECK(ParseTuneOptions<UltimateGainOptions>(ControllerLabelled(study, label).options).loops ==
+          "joint1,joint2");
+  }
+
   // The same TDC in both cases (the payload case changes the plant only), the paper's tuning.
-  const Scenario unloaded = LoadScenario(study.cases[0].scenario);
-  const Scenario payload = LoadScenario(study.cases[1].scenario);
+  const Scenario unloaded = CaseScenario(study, 0);
+  const Scenario payload = CaseScenario(study, 1);
   CHECK(unloaded.model.params["payload_mass"].value<double>().value() == 0.0);
   CHECK(payload.model.params["payload_mass"].value<double>().value() == 10.0);
+  CHECK(unloaded.model.params["viscous1"].value<double>().value() == 10.0);
+  CHECK(payload.model.params["viscous2"].value<double>().value() == 2.0);
   for (const Scenario* s : {&unloaded, &payload}) {
     INFO(s->name);
     REQUIRE(s->controller.type == "tdc");
@@ -93,7 +121,7 @@ TEST_CASE("scara_controllers: the study file, its TDC-PID and the velocity PID's
 TEST_CASE("scara_controllers: TDC-PID vs the velocity PID with its gains on the unloaded step",
           "[studies]") {
   const Study study = LoadStudy(kStudy);
-  const Scenario tdc = LoadScenario(study.cases[0].scenario);
+  const Scenario tdc = CaseScenario(study, 0);
   const StudyTuned given = GivenController(ControllerLabelled(study, "velocity PID"), tdc, "test");
   REQUIRE(given.ok);
   const Scenario velocity = WithController(tdc, given.tuned.controller, "test");
@@ -107,18 +135,102 @@ TEST_CASE("scara_controllers: TDC-PID vs the velocity PID with its gains on the 
   for (const char* j : {"joint1", "joint2"}) {
     INFO(j);
     const std::string p(j);
-    CHECK(m_tdc.at(p + ".overshoot") < 0.1);  // percent; measured 0.002-0.003 %
+    CHECK(m_tdc.at(p + ".overshoot") < 0.1);  // percent; measured 0.003-0.006 %
     CHECK(m_tdc.at(p + ".saturation_fraction") == 0.0);
     CHECK(std::abs(m_tdc.at(p + ".final_error")) < 1e-4);  // rad; a few resolver counts
     CHECK(std::abs(m_vel.at(p + ".final_error")) < 1e-4);
   }
   // ... the velocity form with the same gains kicks by K * 0.5 rad at the step sample: joint 1
   // (K = 9132 N*m/rad) into the torque limit, joint 2 (K = 1394 N*m/rad, 697 N*m, below the
-  // limit) into an overshoot (measured 17.6 %) and a faster rise.
+  // limit) into an overshoot (measured 17.8 %) and a faster rise.
   CHECK(m_vel.at("joint1.saturation_fraction") > 0.0);
   CHECK(m_vel.at("joint2.overshoot") > 10.0);
   CHECK(m_vel.at("joint2.rise_time") < 0.5 * m_tdc.at("joint2.rise_time"));
   CHECK(m_vel.at("joint2.model_error") > 5.0 * m_tdc.at("joint2.model_error"));
+}
+
+TEST_CASE("scara_controllers: decentralized ultimate-gain tuning needs the joint friction",
+          "[studies]") {
+  const Study study = LoadStudy(kStudy);
+  const StudyController& zn = ControllerLabelled(study, "Z-N");
+  const UltimateGainOptions options = ParseTuneOptions<UltimateGainOptions>(zn.options);
+  const Scenario friction = CaseScenario(study, 0);
+
+  // With the friction: one P-only gain search per joint (the other joint's command 0) finds a
+  // finite K_u on each, within the search limits and with the experiment's command K_u * step
+  // below the 1000 N*m limit (measured K_u = 7223 and 1198 N*m/rad, T_u = 0.113 and 0.108 s).
+  // Tuned as the study tunes it: on the first case with its `set`.
+  const StudyTuned t = TuneStudyController(zn, friction, {}, nullptr);
+  INFO(t.error);
+  REQUIRE(t.ok);
+  REQUIRE(t.json.contains("loops"));
+  REQUIRE(t.json["loops"].size() == 2);
+  double ku[2] = {0, 0};
+  for (size_t j = 0; j < 2; ++j) {
+    const auto& r = t.json["loops"][j];
+    const std::string joint = "joint" + std::to_string(j + 1);
+    INFO(joint);
+    CHECK(r["loop"]["reference"] == "r/" + joint + "/angle");
+    CHECK(r["loop"]["command"] == "u/" + joint + "/torque");
+    ku[j] = r["ku"].get<double>();
+    const double tu = r["tu"].get<double>();
+    CHECK(ku[j] > options.k_min);
+    CHECK(ku[j] < options.k_max);
+    CHECK(ku[j] * options.step < 1000.0);
+    CHECK(r["bracket"][0].get<double>() <= ku[j]);
+    CHECK(ku[j] <= r["bracket"][1].get<double>());
+    CHECK(tu > 10 * friction.controller.period);  // a loop period, not the sample rate
+    CHECK(r["gains"]["k"].get<double>() == Approx(ku[j] / 1.7));
+    CHECK(r["gains"]["ti"].get<double>() == Approx(tu / 2));
+    CHECK(r["gains"]["td"].get<double>() == Approx(tu / 8));
+  }
+  // Joint 1 moves the larger inertia, so it takes the larger gain.
+  CHECK(ku[0] > 3 * ku[1]);
+  // One pid with both loops.
+  const ControllerSection& pid = t.tuned.controller;
+  CHECK(pid.type == "pid");
+  const toml::array* loops = pid.params["loops"].as_array();
+  REQUIRE(loops != nullptr);
+  REQUIRE(loops->size() == 2);
+  CHECK((*loops)[0].as_table()->get("reference")->value<std::string>() == "r/joint1/angle");
+  CHECK((*loops)[1].as_table()->get("command")->value<std::string>() == "u/joint2/torque");
+  CHECK(ParamAt(pid.params, "k", 0) == Approx(ku[0] / 1.7));
+  CHECK(ParamAt(pid.params, "k", 1) == Approx(ku[1] / 1.7));
+
+  // Without the friction (the paper's arm as shipped) the same search has nothing to find: a
+  // joint is an undamped inertia behind the hold, and the P loop grows at the first gain.
+  const StudyTuned none = TuneStudyController(zn, LoadScenario(study.cases[0].scenario), {},
+                                              nullptr);
+  CHECK_FALSE(none.ok);
+  CHECK_THAT(none.error, Catch::Contains("tune.k_min"));
+
+  // An unknown loop is a configuration error naming tune.loops and the loops there are.
+  UltimateGainOptions bad = options;
+  bad.loops = "joint1,joint3";
+  try {
+    PerLoopOptions(friction, bad);
+    FAIL("no error for joint3");
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    CHECK(what.find("tune.loops") != std::string::npos);
+    CHECK(what.find("'joint3'") != std::string::npos);
+    CHECK(what.find("joint1, joint2") != std::string::npos);
+  }
+
+  // On the unloaded step the Z-N PID (the study's column) overshoots far more than the
+  // TDC-PID on both joints, the paper's "larger overshoot and smaller damping" (Sec. 5).
+  const Scenario zn_run = WithController(friction, t.tuned.controller, "test");
+  const RunResult zn_result = RunScenario(zn_run, "");
+  const RunResult tdc_result = RunScenario(friction, "");
+  const auto m_zn = Evaluate(zn_run, zn_result).metrics;
+  const auto m_tdc = Evaluate(friction, tdc_result).metrics;
+  for (const char* j : {"joint1", "joint2"}) {
+    INFO(j);
+    const std::string p(j);
+    CHECK(m_tdc.at(p + ".overshoot") < 0.1);
+    CHECK(m_zn.at(p + ".overshoot") > 20.0);  // percent; measured 363 % and 74 %
+    CHECK(m_zn.at(p + ".u_rms") > 5 * m_tdc.at(p + ".u_rms"));
+  }
 }
 
 }  // namespace

@@ -190,6 +190,23 @@ TEST_CASE("study: % reduction = 100 (baseline - value) / baseline", "[study][met
   CHECK(std::isnan(ReductionPercent(0, 1)));
   CHECK(std::isnan(ReductionPercent(kNaN, 1)));
   CHECK(std::isnan(ReductionPercent(1, kNaN)));
+  // A baseline near 0 against a real value: no percentage (0.002 % against 17.6 % of overshoot
+  // would read -879900 %), down to |baseline| = kReductionMinBaselineRatio |value|.
+  CHECK(std::isnan(ReductionPercent(0.002, 17.6)));
+  CHECK(ReductionPercent(1, 99) == Approx(-9800));
+  CHECK(std::isnan(ReductionPercent(1, 101)));
+  CHECK(ReductionPercent(17.6, 0.002) == Approx(99.98864));  // the other way round is fine
+}
+
+TEST_CASE("study: the % reduction cell of table.md, and the difference where it is undefined",
+          "[study][metrics]") {
+  CHECK(ReductionCell(10, 7, 1) == "30.0");
+  CHECK(ReductionCell(10, 12, 1000) == "-20.0");  // the scale cancels in a ratio
+  CHECK(ReductionCell(0.002, 17.6, 1) == "Δ +17.6");
+  CHECK(ReductionCell(0, -0.5, 1000) == "Δ -500");  // value - baseline, display unit
+  CHECK(ReductionCell(0, 0, 1) == "n/a");
+  CHECK(ReductionCell(kNaN, 1, 1) == "n/a");
+  CHECK(ReductionCell(1, kNaN, 1) == "n/a");
 }
 
 TEST_CASE("study metrics tables: columns, % reduction, a missing metric is n/a with a note",
