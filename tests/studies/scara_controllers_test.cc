@@ -19,6 +19,7 @@
 #include "bench/tune/tune_options.h"
 #include "bench/tune/ultimate_gain.h"
 #include "controllers/tdc/tdc.h"
+#include "tests/study/study_test_util.h"
 
 namespace lb {
 namespace {
@@ -231,6 +232,38 @@ TEST_CASE("scara_controllers: decentralized ultimate-gain tuning needs the joint
     CHECK(m_zn.at(p + ".overshoot") > 20.0);  // percent; measured 363 % and 74 %
     CHECK(m_zn.at(p + ".u_rms") > 5 * m_tdc.at(p + ".u_rms"));
   }
+}
+
+TEST_CASE("scara_controllers: an unknown loop stops the study before anything runs",
+          "[studies]") {
+  // The shipped file with one loop misspelt, its relative paths made absolute.
+  const std::string dir = std::string(LB_SOURCE_DIR) + "/bench/studies/";
+  std::string text = Slurp(kStudy);
+  for (const std::string from : {"\"../scenarios/", "\"scara_controllers/"}) {
+    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + 1)) {
+      text.replace(at, from.size(), "\"" + dir + from.substr(1));
+    }
+  }
+  const size_t at = text.find("loops=joint1,joint2");
+  REQUIRE(at != std::string::npos);
+  text.replace(at, 19, "loops=joint1,joint3");
+  TempDir tmp("scara_bad_loop");
+  const std::string file = tmp.Write("bad.toml", text);
+  // The line of the Z-N entry's options.
+  int line = 1;
+  for (size_t i = 0; i < at; ++i) line += text[i] == '\n';
+  StudyOptions o;
+  o.study_path = file;
+  o.out_dir = (tmp.path / "out").string();
+  o.quiet = true;
+  const std::string what = ErrorOf([&] { RunStudy(o); });
+  CHECK_THAT(what, Catch::StartsWith(file + ":" + std::to_string(line) + ":"));
+  CHECK_THAT(what, Catch::Contains("controllers[2].options"));
+  CHECK_THAT(what, Catch::Contains("tune.loops"));
+  CHECK_THAT(what, Catch::Contains("'joint3'"));
+  CHECK_THAT(what, Catch::Contains("loops (elements with a reference"));
+  CHECK_THAT(what, Catch::Contains("joint1, joint2"));
+  CHECK_FALSE(std::filesystem::exists(tmp.path / "out" / "scara_controllers"));
 }
 
 }  // namespace
