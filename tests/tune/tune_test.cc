@@ -445,5 +445,62 @@ TEST_CASE("RunTunePid writes controller.toml, tune.json and a verification run",
   fs::remove_all(dir);
 }
 
+TEST_CASE("RunTunePid with tune.loops tunes every loop named into one pid", "[tune]") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(LB_BINARY_DIR) / "tests_tmp" / "tune_loops";
+  fs::remove_all(dir);
+  // The SCARA of Lee (2008) with viscous joint friction (bench/studies/scara_controllers.toml):
+  // one gain search per joint, the other joint's command 0.
+  const std::string scara = std::string(LB_SOURCE_DIR) + "/bench/scenarios/scara_tdc_step.toml";
+  const std::vector<std::string> friction = {"model.params.viscous1=10.0",
+                                             "model.params.viscous2=2.0"};
+  const UltimateGainOptions o = ParseTuneOptions<UltimateGainOptions>(
+      {"loops=joint2,joint1", "k_min=10", "k_max=1e5", "step=0.05", "peak_threshold=1e-4"});
+  // The verification run fails the scenario's own overshoot checks (a Z-N PID on the coupled
+  // arm): exit 1, but the design is written.
+  CHECK(RunTunePid(scara, friction, "zn", o, (dir / "out").string()) == 1);
+  const fs::path out = dir / "out" / "scara_tdc_step" / "tune_pid";
+  REQUIRE(fs::exists(out / "controller.toml"));
+  std::ifstream jf(out / "tune.json");
+  const nlohmann::json j = nlohmann::json::parse(jf);
+  CHECK_FALSE(j.contains("ku"));  // one object per loop instead
+  REQUIRE(j["loops"].size() == 2);
+  // In the order named.
+  CHECK(j["loops"][0]["loop"]["reference"] == "r/joint2/angle");
+  CHECK(j["loops"][1]["loop"]["reference"] == "r/joint1/angle");
+  const toml::table file = toml::parse_file((out / "controller.toml").string());
+  const toml::array* loops = file["controller"]["params"]["loops"].as_array();
+  REQUIRE(loops != nullptr);
+  REQUIRE(loops->size() == 2);
+  for (size_t i = 0; i < 2; ++i) {
+    const nlohmann::json& l = j["loops"][i];
+    INFO(l["loop"]["reference"]);
+    CHECK(l["ku"].get<double>() > 10);
+    CHECK(l["experiments"].size() >= 5);
+    CHECK((*loops)[i].as_table()->get("command")->value<std::string>() ==
+          l["loop"]["command"].get<std::string>());
+    CHECK(file["controller"]["params"]["k"][i].value<double>().value() ==
+          RoundTuned(l["gains"]["k"].get<double>()));
+  }
+  // A loop the model does not have, a repeated one, or loops with a single-loop channel: a
+  // configuration error before anything runs or is written.
+  fs::remove_all(dir);
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"loops=joint1,joint3"}, {"loops=joint1,joint1"},
+        {"loops=joint1,"}, {"loops=joint1", "reference=r/joint1/angle"}}) {
+    INFO(bad.front());
+    UltimateGainOptions b;
+    try {
+      b = ParseTuneOptions<UltimateGainOptions>(bad);
+    } catch (const ConfigError& e) {
+      CHECK_THAT(std::string(e.what()), Contains("tune.loops"));
+      continue;
+    }
+    CHECK_THROWS_WITH(RunTunePid(scara, friction, "zn", b, (dir / "out").string()),
+                      Contains("tune.loops"));
+    CHECK_FALSE(fs::exists(dir / "out"));
+  }
+}
+
 }  // namespace
 }  // namespace lb
