@@ -43,9 +43,8 @@ PidParams TunedPidParams(const std::vector<UltimateGainResult>& results,
   return p;
 }
 
-PidTuning TunePid(const Scenario& base, const std::string& rule,
-                  const UltimateGainOptions& options, const UltimateGainProgress& progress,
-                  const PidLoopProgress& on_loop) {
+PidTuning TunePid(const Scenario& base, const std::string& rule, const UltimateGainOptions& options,
+                  const UltimateGainProgress& progress, const PidLoopProgress& on_loop) {
   PidTuning t;
   t.rule = FindPidRule(rule);
   const std::vector<UltimateGainOptions> per_loop = PerLoopOptions(base, options);
@@ -61,14 +60,13 @@ PidTuning TunePid(const Scenario& base, const std::string& rule,
     t.results.push_back(FindUltimateGain(base, per_loop[i], progress));
     const UltimateGainResult& res = t.results.back();
     t.gains.push_back(PidGainsFromRule(t.rule, res.ku, res.tu));
-    provenance.push_back(
-        fmt::format("K_u = {:.8g}, T_u = {:.8g} s by {} ({} experiments), loop {} -> {} -> {}",
-                    res.ku, res.tu, res.method, res.experiments, res.reference, res.measurement,
-                    res.command));
+    provenance.push_back(fmt::format(
+        "K_u = {:.8g}, T_u = {:.8g} s by {} ({} experiments), loop {} -> {} -> {}", res.ku, res.tu,
+        res.method, res.experiments, res.reference, res.measurement, res.command));
   }
   t.params = TunedPidParams(t.results, t.gains);
-  provenance.push_back(fmt::format("rule {} ({}): {}", t.rule.name, t.rule.structure,
-                                   t.rule.formula));
+  provenance.push_back(
+      fmt::format("rule {} ({}): {}", t.rule.name, t.rule.structure, t.rule.formula));
   provenance.push_back(fmt::format("source: {}", t.rule.source));
   t.controller = MakeTunedController("pid", t.params, base, provenance);
   return t;

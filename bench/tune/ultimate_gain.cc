@@ -97,17 +97,16 @@ std::vector<UltimateGainOptions> PerLoopOptions(const Scenario& base,
   options.Validate();
   const std::vector<std::string> allowed = TunableLoops(base);
   const std::unique_ptr<Model> model = BaseModel(base);
+  std::string allowed_list;
+  for (const std::string& a : allowed) allowed_list += (allowed_list.empty() ? "" : ", ") + a;
+  if (allowed_list.empty()) allowed_list = "(none)";
   std::vector<UltimateGainOptions> out;
   std::vector<std::string> seen;
   std::string rest = options.loops;
   for (;;) {
     const size_t comma = rest.find(',');
     const std::string element = Trimmed(rest.substr(0, comma));
-    std::string allowed_list;
-    for (const std::string& a : allowed) allowed_list += (allowed_list.empty() ? "" : ", ") + a;
-    if (allowed_list.empty()) allowed_list = "(none)";
-    if (element.empty() ||
-        std::find(allowed.begin(), allowed.end(), element) == allowed.end()) {
+    if (element.empty() || std::find(allowed.begin(), allowed.end(), element) == allowed.end()) {
       throw ConfigError(fmt::format(
           "tune.loops = '{}': {} is not a loop of {}; loops (elements with a reference "
           "r/E/q, its measurement y/E/q and one command u/E/*): {}",
@@ -115,8 +114,8 @@ std::vector<UltimateGainOptions> PerLoopOptions(const Scenario& base,
           ScenarioFile(base), allowed_list));
     }
     if (std::find(seen.begin(), seen.end(), element) != seen.end()) {
-      throw ConfigError(fmt::format("tune.loops = '{}': '{}' is named twice", options.loops,
-                                    element));
+      throw ConfigError(
+          fmt::format("tune.loops = '{}': '{}' is named twice", options.loops, element));
     }
     seen.push_back(element);
     UltimateGainOptions o = options;
@@ -318,9 +317,10 @@ UltimateGainResult FindUltimateGain(const Scenario& base, const UltimateGainOpti
   if (!options.loops.empty()) {
     const std::vector<UltimateGainOptions> per = PerLoopOptions(base, options);
     if (per.size() != 1) {
-      throw ConfigError(fmt::format("tune.loops = '{}': FindUltimateGain measures one loop; "
-                                    "TunePid tunes several (PerLoopOptions)",
-                                    options.loops));
+      throw ConfigError(
+          fmt::format("tune.loops = '{}': FindUltimateGain measures one loop; "
+                      "TunePid tunes several (PerLoopOptions)",
+                      options.loops));
     }
     return FindUltimateGain(base, per.front(), progress);
   }

@@ -72,8 +72,8 @@ TEST_CASE("scara_controllers: the study file, its TDC-PID and the velocity PID's
     const Scenario shipped = LoadScenario(study.cases[i].scenario);
     CHECK(shipped.model.params["viscous1"].value<double>().value() == 0.0);
     CHECK(shipped.model.params["viscous2"].value<double>().value() == 0.0);
-    CHECK(study.cases[i].set == std::vector<std::string>{"model.params.viscous1=10.0",
-                                                         "model.params.viscous2=2.0"});
+    CHECK(study.cases[i].set ==
+          std::vector<std::string>{"model.params.viscous1=10.0", "model.params.viscous2=2.0"});
   }
   // The ultimate-gain PIDs tune both joints.
   for (const char* label : {"Z-N", "T-L"}) {
@@ -200,8 +200,8 @@ TEST_CASE("scara_controllers: decentralized ultimate-gain tuning needs the joint
 
   // Without the friction (the paper's arm as shipped) the same search has nothing to find: a
   // joint is an undamped inertia behind the hold, and the P loop grows at the first gain.
-  const StudyTuned none = TuneStudyController(zn, LoadScenario(study.cases[0].scenario), {},
-                                              nullptr);
+  const StudyTuned none =
+      TuneStudyController(zn, LoadScenario(study.cases[0].scenario), {}, nullptr);
   CHECK_FALSE(none.ok);
   CHECK_THAT(none.error, Catch::Contains("tune.k_min"));
 
@@ -234,8 +234,7 @@ TEST_CASE("scara_controllers: decentralized ultimate-gain tuning needs the joint
   }
 }
 
-TEST_CASE("scara_controllers: an unknown loop stops the study before anything runs",
-          "[studies]") {
+TEST_CASE("scara_controllers: an unknown loop stops the study before anything runs", "[studies]") {
   // The shipped file with one loop misspelt, its relative paths made absolute.
   const std::string dir = std::string(LB_SOURCE_DIR) + "/bench/studies/";
   std::string text = Slurp(kStudy);

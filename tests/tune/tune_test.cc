@@ -485,9 +485,10 @@ TEST_CASE("RunTunePid with tune.loops tunes every loop named into one pid", "[tu
   // A loop the model does not have, a repeated one, or loops with a single-loop channel: a
   // configuration error before anything runs or is written.
   fs::remove_all(dir);
-  for (const std::vector<std::string>& bad :
-       {std::vector<std::string>{"loops=joint1,joint3"}, {"loops=joint1,joint1"},
-        {"loops=joint1,"}, {"loops=joint1", "reference=r/joint1/angle"}}) {
+  for (const std::vector<std::string>& bad : {std::vector<std::string>{"loops=joint1,joint3"},
+                                              {"loops=joint1,joint1"},
+                                              {"loops=joint1,"},
+                                              {"loops=joint1", "reference=r/joint1/angle"}}) {
     INFO(bad.front());
     UltimateGainOptions b;
     try {
