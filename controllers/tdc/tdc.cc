@@ -7,8 +7,8 @@
 
 namespace lb {
 
-PidGains TdcToPid(double wn, double zeta, double bhat, double ts) {
-  PidGains g;
+TdcPidGains TdcToPid(double wn, double zeta, double bhat, double ts) {
+  TdcPidGains g;
   g.k = 2 * zeta * wn / (bhat * ts);
   g.ti = 2 * zeta / wn;
   g.td = 1 / (2 * zeta * wn);

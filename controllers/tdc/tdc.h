@@ -53,7 +53,7 @@ struct TdcParams {
 };
 
 /// Standard-form PID gains (Lee (2008) Table 1, corrected: controllers/tdc/README.md).
-struct PidGains {
+struct TdcPidGains {
   double k = 0;   ///< Gain K (command unit per measurement unit).
   double ti = 0;  ///< Integral time T_I (s).
   double td = 0;  ///< Derivative time T_D (s).
@@ -62,7 +62,7 @@ struct PidGains {
 /// PID gains equivalent to TDC with ω_n (rad/s), ζ, b̂ and L = T_s = `ts` (s), eqs. (8)-(11):
 /// K = 2ζω_n/(b̂ T_s), T_I = 2ζ/ω_n, T_D = 1/(2ζω_n). With these, `pid_velocity` and `tdc`
 /// give identical commands while r is constant.
-PidGains TdcToPid(double wn, double zeta, double bhat, double ts);
+TdcPidGains TdcToPid(double wn, double zeta, double bhat, double ts);
 
 /// Discrete TDC, for each loop with e = r - y, K_p = ω_n², K_v = 2ζω_n, L = T_s the period:
 ///   u(k) = sat( u(k-1) + (1/b̂){ K_p e(k) - K_v (y(k)-y(k-1))/T_s

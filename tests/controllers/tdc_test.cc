@@ -21,14 +21,14 @@ Driver MakeTdc(const std::string& toml, double period, int loops = 1) {
 
 /// pid_velocity with the gains TdcToPid maps from (wn, zeta, bhat, ts).
 Driver MakeMappedVelocity(double wn, double zeta, double bhat, double ts) {
-  const PidGains g = TdcToPid(wn, zeta, bhat, ts);
+  const TdcPidGains g = TdcToPid(wn, zeta, bhat, ts);
   return Driver(std::make_unique<PidVelocity>(ReadParams<PidVelocityParams>(
                     fmt::format("k = {:.17g}\nti = {:.17g}\ntd = {:.17g}\n", g.k, g.ti, g.td))),
                 JointSetup(ts));
 }
 
 TEST_CASE("tdc: TdcToPid for wn = 10, zeta = 1, Ts = 0.005 (Lee 2008, Sec. 6)", "[tdc]") {
-  const PidGains g = TdcToPid(10, 1, 2, 0.005);
+  const TdcPidGains g = TdcToPid(10, 1, 2, 0.005);
   REQUIRE(g.td == Approx(0.05));
   REQUIRE(g.ti == Approx(0.2));
   REQUIRE(g.k == Approx(2 * 1 * 10 / (2 * 0.005)));  // 2000

@@ -110,7 +110,7 @@ TEST_CASE("scara_controllers: the study file, its TDC-PID and the velocity PID's
     const double scale = ParamAt(tdc, "bhat_scale", 0);
     for (size_t joint = 0; joint < 2; ++joint) {
       INFO("joint " << joint + 1);
-      const PidGains g = TdcToPid(ParamAt(tdc, "wn", joint), ParamAt(tdc, "zeta", joint),
+      const TdcPidGains g = TdcToPid(ParamAt(tdc, "wn", joint), ParamAt(tdc, "zeta", joint),
                                   scale * ParamAt(tdc, "bhat", joint), s->controller.period);
       CHECK(ParamAt(v.params, "k", joint) == Approx(g.k).epsilon(1e-12));
       CHECK(ParamAt(v.params, "ti", joint) == Approx(g.ti).epsilon(1e-12));
