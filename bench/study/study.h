@@ -235,6 +235,17 @@ struct StudyPair {
   static std::vector<std::string> PairStatistics() { return {"rms", "peak_abs", "tv"}; }
 };
 
+/// The help text of the study key metric_better.
+inline constexpr char kMetricBetterHelp[] =
+    "per metric, which value the report marks best: \"smaller\" (the smallest magnitude), "
+    "\"larger\" (the largest value) or \"none\"; [] or \"\" = from the name: larger for "
+    "*_margin, *bandwidth* and *reduction* metrics, else smaller";
+
+/// The best direction of a metric by its name: "larger" for a stability margin (`*_margin`), a
+/// bandwidth (`*bandwidth*`) or a reduction (`*reduction*`), else "smaller" (errors, overshoot,
+/// times, peaks, effort). README "Reports".
+std::string DefaultMetricBetter(const std::string& metric);
+
 /// A study file, read strictly (unknown key = ConfigError with file:line:col). Paths are
 /// relative to the study file; LoadStudy resolves them.
 struct Study {
@@ -273,6 +284,9 @@ struct Study {
   std::vector<std::string> metric_labels;  ///< Row labels; empty = the keys.
   std::vector<double> metric_scales;       ///< Display unit per SI unit; empty = 1.
   std::vector<std::string> metric_units;   ///< Display units; empty = summary.json's.
+  /// Which value of each metric is best in the report: "smaller" (magnitude), "larger" or
+  /// "none" (no best marked); empty = DefaultMetricBetter of the name.
+  std::vector<std::string> metric_better;
   std::string baseline;                    ///< Controller label of the % reduction; "" none.
   std::vector<std::string> plot_channels;  ///< Overlay plots per condition.
   bool render = false;                     ///< videos/<condition>.mp4.
@@ -291,6 +305,8 @@ struct Study {
   std::string MetricLabel(size_t i) const;
   double MetricScale(size_t i) const;
   std::string MetricUnitGiven(size_t i) const;
+  /// "smaller", "larger" or "none" for metric i: metric_better[i], else DefaultMetricBetter.
+  std::string MetricBetter(size_t i) const;
   /// Index in `pairs` of the pair named `metric`, -1 if none.
   int PairIndex(const std::string& metric) const;
   /// Whether row `metric` belongs in the tables of a condition of case `case_label`: a pair's
@@ -357,6 +373,7 @@ struct Study {
                "display unit per SI unit per metric (1000: m -> mm); [] = 1");
       a->Visit("metric_units", &metric_units, "-",
                "display unit per metric; [] or \"\" = summary.json's unit");
+      a->Visit("metric_better", &metric_better, "-", kMetricBetterHelp);
       a->Visit("baseline", &baseline, "-",
                "label of the controller the others are compared with: a \"% reduction\" "
                "column 100 (baseline - controller) / baseline each; \"\" = none");
@@ -400,6 +417,7 @@ struct Study {
              "display unit per SI unit per metric (table.md, plots); [] = 1");
     a->Visit("metric_units", &metric_units, "-",
              "display unit per metric; [] or \"\" = summary.json's unit");
+    a->Visit("metric_better", &metric_better, "-", kMetricBetterHelp);
     a->Visit("cases", &sweep_cases, "-",
              "cases {label, set, scenario}: one table column per metric and one curve each; "
              "[] = the base scenario alone");

@@ -118,6 +118,24 @@ std::string Study::MetricUnitGiven(size_t i) const {
   return i < metric_units.size() ? metric_units[i] : std::string();
 }
 
+std::string Study::MetricBetter(size_t i) const {
+  if (i < metric_better.size() && !metric_better[i].empty()) return metric_better[i];
+  return i < metrics.size() ? DefaultMetricBetter(metrics[i]) : "smaller";
+}
+
+std::string DefaultMetricBetter(const std::string& metric) {
+  const std::string name = metric.substr(metric.find('.') + 1);
+  const auto ends_with = [&](const std::string& tail) {
+    return name.size() >= tail.size() &&
+           name.compare(name.size() - tail.size(), tail.size(), tail) == 0;
+  };
+  if (ends_with("_margin") || name == "margin" || name.find("bandwidth") != std::string::npos ||
+      name.find("reduction") != std::string::npos) {
+    return "larger";
+  }
+  return "smaller";
+}
+
 int Study::PairIndex(const std::string& metric) const {
   for (size_t i = 0; i < pairs.size(); ++i) {
     if (pairs[i].name == metric) return static_cast<int>(i);
@@ -141,6 +159,7 @@ Study WithPairRows(const Study& study) {
   out.metric_labels.clear();
   out.metric_scales.clear();
   out.metric_units.clear();
+  out.metric_better.clear();
   for (size_t i = 0; i < out.metrics.size(); ++i) {
     const int p = out.PairIndex(out.metrics[i]);
     const bool given = i < study.metrics.size();
@@ -154,6 +173,8 @@ Study WithPairRows(const Study& study) {
       out.metric_scales.push_back(given ? study.MetricScale(i) : 1.0);
       out.metric_units.push_back(given ? study.MetricUnitGiven(i) : "");
     }
+    out.metric_better.push_back(given ? study.MetricBetter(i)
+                                      : DefaultMetricBetter(out.metrics[i]));
   }
   return out;
 }
@@ -257,6 +278,16 @@ void ValidateMetricList(const Study& s) {
   same_size("metric_labels", s.metric_labels.size());
   same_size("metric_scales", s.metric_scales.size());
   same_size("metric_units", s.metric_units.size());
+  same_size("metric_better", s.metric_better.size());
+  for (size_t i = 0; i < s.metric_better.size(); ++i) {
+    const std::string& b = s.metric_better[i];
+    if (!b.empty() && b != "smaller" && b != "larger" && b != "none") {
+      throw KeyError("metric_better",
+                     fmt::format("metric_better[{}] = '{}' (metric '{}'): expected \"smaller\", "
+                                 "\"larger\", \"none\" or \"\" (from the name)",
+                                 i, b, metrics[i]));
+    }
+  }
   for (size_t i = 0; i < s.metric_scales.size(); ++i) {
     if (!(std::isfinite(s.metric_scales[i]) && s.metric_scales[i] > 0)) {
       throw KeyError("metric_scales",

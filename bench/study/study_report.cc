@@ -301,7 +301,8 @@ ordered_json StudyMetricListJson(const Study& study, const std::vector<std::stri
                        {"label", study.MetricLabel(i)},
                        {"unit", units[i]},
                        {"display_scale", study.MetricScale(i)},
-                       {"display_unit", given.empty() ? units[i] : given}});
+                       {"display_unit", given.empty() ? units[i] : given},
+                       {"better", study.MetricBetter(i)}});
   }
   return metrics;
 }
