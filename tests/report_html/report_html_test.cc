@@ -141,6 +141,7 @@ fs::path RunMetricsStudy(const fs::path& dir) {
 description = "mass-spring cart: the scenario's PID against a stiffer one"
 layout = "metrics"
 metrics = ["cart.iae", "cart.u_peak", "cart.overshoot"]
+metric_better = ["larger", "none", ""]
 baseline = "own"
 plot_channels = ["x/cart/position", "u/cart/force"]
 render = true
@@ -220,8 +221,27 @@ TEST_CASE("report: a metrics study's page in headless Chromium", "[report_html]"
     INFO(id);
     CHECK(n == 1);
   }
-  // The best cells are the smallest magnitudes per condition, from study.json's numbers: each
-  // row's cells in order, "best" where the row's value is its condition's minimum.
+  // metric_better: IAE marked larger-is-better (to see the direction act), u_peak none, the
+  // overshoot "" = from its name (smaller).
+  REQUIRE(j["metrics"].size() == 3);
+  CHECK(j["metrics"][0]["better"] == "larger");
+  CHECK(j["metrics"][1]["better"] == "none");
+  CHECK(j["metrics"][2]["better"] == "smaller");
+  // The outcome line first: ok runs counted from study.json, and the study's verdicts.
+  size_t ok_runs = 0;
+  for (const json& run : j["runs"]) ok_runs += run["status"] == "ok";
+  const std::string outcome =
+      "verdicts: " + std::to_string(ok_runs) + " of " + std::to_string(runs) + " runs ok";
+  INFO("outcome " << outcome);
+  const size_t outcome_at = dom.find("<p class=\"outcome");
+  REQUIRE(outcome_at != std::string::npos);
+  CHECK(dom.find(outcome, outcome_at) == dom.find('>', outcome_at) + 1);
+  CHECK(outcome_at < dom.find("<h2>"));  // above everything else
+  CHECK(dom.find(j["passed"].get<bool>() ? "study verdicts passed" : "study verdicts FAILED",
+                 outcome_at) < dom.find("</p>", outcome_at));
+  // The best cells per condition, from study.json's numbers: each row's cells in order, "best"
+  // where the row's value is its condition's largest (IAE), none (u_peak) or smallest
+  // magnitude (overshoot).
   const std::regex row_re("<tr class=\"run[^\"]*\">(.*?)</tr>");
   const std::regex cell_re("<td class=\"num( best)?\">([^<]*)</td>");
   size_t k = 0;
@@ -235,14 +255,17 @@ TEST_CASE("report: a metrics study's page in headless Chromium", "[report_html]"
          c != std::sregex_iterator(); ++c, ++m) {
       REQUIRE(m < j["metrics"].size());
       const std::string name = j["metrics"][m]["name"];
-      double lowest = INFINITY;
+      double lowest = INFINITY, largest = -INFINITY;
       for (const json& other : j["runs"])
-        if (other["condition"] == run["condition"])
+        if (other["condition"] == run["condition"]) {
           lowest = std::min(lowest, std::fabs(other["metrics"][name].get<double>()));
+          largest = std::max(largest, other["metrics"][name].get<double>());
+        }
       const double v = run["metrics"][name];
       INFO(run["condition"] << " " << run["controller"] << " " << name);
       CHECK(std::stod((*c)[2].str()) == Approx(v).epsilon(1e-3));
-      CHECK((*c)[1].matched == (std::fabs(v) == lowest));
+      const bool expected = m == 0 ? v == largest : m == 1 ? false : std::fabs(v) == lowest;
+      CHECK((*c)[1].matched == expected);
     }
     CHECK(m == j["metrics"].size());
   }
@@ -354,6 +377,131 @@ TEST_CASE("report: an unknown folder, a missing or corrupt study.json exit 2", "
   CHECK_FALSE(fs::exists(dir / "corrupt/report.html"));
   for (const auto& e : fs::directory_iterator(dir / "corrupt"))
     CHECK(e.path().filename() == "study.json");  // no temporary left behind
+}
+
+TEST_CASE("report: a regression folder with failing channels, a run's own regression verdict",
+          "[report_html]") {
+  REQUIRE(HaveChromium());  // bench/quickstart installs the chromium package
+  const fs::path dir = Fresh("regression");
+  // The stored ode reference, run with the proportional gain 400 -> 420: the command and the
+  // states leave the tight tube, the reference channel does not.
+  const Cli check =
+      Loopbench("check '" + kPidStep + "' --engine ode --set controller.params.k=420 --out '" +
+                    (dir / "chk").string() + "'",
+                dir);
+  INFO(check.out);
+  REQUIRE(check.code == 1);
+  const fs::path folder = dir / "chk/mass_spring_pid_step";
+  const json g = json::parse(Slurp(folder / "regression.json"));
+  REQUIRE(g["passed"] == false);
+  std::vector<std::string> failing, passing;
+  for (auto& [channel, c] : g["engines"]["ode"]["channels"].items())
+    (c["passed"].get<bool>() ? passing : failing).push_back(channel);
+  REQUIRE_FALSE(failing.empty());
+  REQUIRE_FALSE(passing.empty());
+  const Cli report = Loopbench("report '" + folder.string() + "'", dir);
+  INFO(report.out);
+  REQUIRE(report.code == 0);
+  const fs::path url = fs::absolute(folder / "report.html");
+  REQUIRE(Shell(kChromium + "--dump-dom 'file://" + url.string() + "'", dir / "dom.html",
+                dir / "dom.log") == 0);
+  const std::string dom = Slurp(dir / "dom.html");
+  CHECK(ConsoleLines(Slurp(dir / "dom.log")).empty());
+  REQUIRE(dom.find("Regression: mass_spring_pid_step") != std::string::npos);
+  // One verdict row per engine and channel; each failing channel in a FAIL row with its
+  // excursion and time as regression.json has them.
+  CHECK(Count(dom, "<tr class=\"channel fail\">") == failing.size());
+  CHECK(Count(dom, "<tr class=\"channel pass\">") == passing.size());
+  for (const std::string& ch : failing) {
+    INFO(ch);
+    const json& c = g["engines"]["ode"]["channels"][ch];
+    const std::regex row("<tr class=\"channel fail\"><td>ode</td><td>" + ch +
+                         "</td><td class=\"status\">FAIL</td><td>tol 0\\.002: [^<]*</td><td "
+                         "class=\"num\">([^ <]+)[^<]*</td><td class=\"num\">([^<]+)</td>");
+    std::smatch m;
+    REQUIRE(std::regex_search(dom, m, row));
+    CHECK(std::stod(m[1].str()) == Approx(c["max_excursion"].get<double>()).epsilon(1e-3));
+    CHECK(std::stod(m[2].str()) == Approx(c["at_time"].get<double>()).epsilon(1e-3));
+  }
+  // The failing channels' plots inlined: the run against the reference and its tube, and the
+  // difference, as check wrote them.
+  size_t svg_files = 0;
+  for (const auto& e : fs::directory_iterator(folder / "plots"))
+    svg_files += e.path().extension() == ".svg";
+  CHECK(svg_files == 2 * failing.size());
+  CHECK(Count(dom, "<figure class=\"plot\">") == svg_files);
+  CHECK(Count(dom, "<svg") == svg_files);
+  const size_t outcome_at = dom.find("<p class=\"outcome bad\">verdicts: ");
+  REQUIRE(outcome_at != std::string::npos);
+  CHECK(dom.find("regression FAILED (mass_spring_pid_step ode)", outcome_at) <
+        dom.find("</p>", outcome_at));
+  CHECK(dom.find("regression mass_spring_pid_step ode: FAILED: " + std::to_string(failing.size()) +
+                 " of " + std::to_string(failing.size() + passing.size()) + " channels outside") !=
+        std::string::npos);
+  // The screenshot of the page is not blank.
+  REQUIRE(Shell(kChromium + "--screenshot='" + (dir / "shot.png").string() +
+                    "' --window-size=1280,1600 'file://" + url.string() + "'",
+                dir / "shot.out", dir / "shot.log") == 0);
+  CHECK(InkOf(dir / "shot.png").first > 0.02);
+  CHECK(Count(Slurp(folder / "report.md"), "| **FAIL** |") == failing.size());
+
+  // A run folder checked into itself: its report shows the (passing) regression verdict.
+  const Cli run =
+      Loopbench("run '" + kPidStep + "' --engine ode --out '" + (dir / "run").string() + "'", dir);
+  INFO(run.out);
+  REQUIRE(run.code == 0);
+  const fs::path run_dir = dir / "run/mass_spring_pid_step/ode";
+  REQUIRE(fs::exists(run_dir / "summary.json"));
+  const Cli self =
+      Loopbench("check '" + run_dir.string() + "' --out '" + run_dir.string() + "'", dir);
+  INFO(self.out);
+  REQUIRE(self.code == 0);
+  REQUIRE(fs::exists(run_dir / "mass_spring_pid_step/regression.json"));
+  REQUIRE(Loopbench("report '" + run_dir.string() + "'", dir).code == 0);
+  const std::string rh = Slurp(run_dir / "report.html");
+  CHECK(rh.find("<p class=\"outcome good\">verdicts: 1 of 1 runs ok; regression passed (1 engine "
+                "check)</p>") != std::string::npos);
+  CHECK(rh.find("regression mass_spring_pid_step ode: passed") != std::string::npos);
+  CHECK(Count(rh, "<tr class=\"channel pass\">") == passing.size() + failing.size());
+
+  // A corrupt regression.json, of a regression folder or below a run folder: exit 2 naming it,
+  // no report written.
+  fs::remove(folder / "report.html");
+  Write(folder / "regression.json", "{\"passed\": false, \"engines\": {\"ode\": ");
+  Cli bad = Loopbench("report '" + folder.string() + "'", dir);
+  CHECK(bad.code == 2);
+  CHECK_THAT(bad.out,
+             Catch::Contains((folder / "regression.json").string()) && Catch::Contains("corrupt"));
+  CHECK_FALSE(fs::exists(folder / "report.html"));
+  fs::remove(run_dir / "report.html");
+  Write(run_dir / "mass_spring_pid_step/regression.json",
+        "{\"passed\": true, \"engines\": {\"ode\": {\"passed\": true}}}");
+  bad = Loopbench("report '" + run_dir.string() + "'", dir);
+  CHECK(bad.code == 2);
+  CHECK_THAT(bad.out,
+             Catch::Contains((run_dir / "mass_spring_pid_step/regression.json").string()) &&
+                 Catch::Contains("channels"));
+  CHECK_FALSE(fs::exists(run_dir / "report.html"));
+}
+
+TEST_CASE("report: metric_better is checked strictly", "[report_html]") {
+  const fs::path dir = Fresh("better");
+  for (const auto& [value, expect] : std::vector<std::pair<std::string, std::string>>{
+           {"[\"bigger\"]", "metric_better[0] = 'bigger'"},
+           {"[\"larger\", \"smaller\"]", "metric_better has 2 entries but metrics has 1"}}) {
+    Write(dir / "b.toml",
+          "name = \"b\"\nlayout = \"metrics\"\nmetrics = [\"cart.iae\"]\n"
+          "metric_better = " +
+              value + "\n[[cases]]\nlabel = \"c\"\nscenario = \"" + kPidStep +
+              "\"\n[[controllers]]\nlabel = \"own\"\ntune = "
+              "\"scenario\"\n");
+    const Cli c = Loopbench(
+        "study '" + (dir / "b.toml").string() + "' --out '" + (dir / "out").string() + "'", dir);
+    INFO(c.out);
+    CHECK(c.code == 2);
+    CHECK_THAT(c.out, Catch::Contains((dir / "b.toml").string()) && Catch::Contains(expect));
+    CHECK_FALSE(fs::exists(dir / "out/b/study.json"));
+  }
 }
 
 }  // namespace
