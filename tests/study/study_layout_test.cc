@@ -89,6 +89,33 @@ TEST_CASE("study metrics layout: strict parsing with file:line", "[study][metric
                }),
                Catch::Contains(file + ":3:") && Catch::Contains("'iae'"));
   }
+  SECTION("metric_better: smaller, larger, none or \"\" (from the name), one per metric") {
+    const Study s = ParseStudy(MetricsHeader() + "metric_better = [\"larger\", \"\"]\n" +
+                                   kTwoControllers,
+                               file);
+    CHECK(s.MetricBetter(0) == "larger");
+    CHECK(s.MetricBetter(1) == "smaller");  // u_peak: effort, smaller is better
+    CHECK(ParseStudy(MetricsHeader() + kTwoControllers, file).MetricBetter(0) == "smaller");
+    CHECK_THAT(ErrorOf([&] {
+                 ParseStudy(MetricsHeader() + "metric_better = [\"higher\", \"none\"]\n" +
+                                kTwoControllers,
+                            file);
+               }),
+               Catch::Contains(file + ":5:") && Catch::Contains("metric_better[0] = 'higher'") &&
+                   Catch::Contains("\"smaller\", \"larger\", \"none\""));
+    CHECK_THAT(ErrorOf([&] {
+                 ParseStudy(MetricsHeader() + "metric_better = [\"none\"]\n" + kTwoControllers,
+                            file);
+               }),
+               Catch::Contains(file + ":5:") && Catch::Contains("metric_better has 1 entries"));
+    // The default by name: margins, bandwidths and reductions are larger-is-better.
+    CHECK(DefaultMetricBetter("loop.phase_margin") == "larger");
+    CHECK(DefaultMetricBetter("loop.gain_margin") == "larger");
+    CHECK(DefaultMetricBetter("loop.bandwidth_hz") == "larger");
+    CHECK(DefaultMetricBetter("body.noise_reduction") == "larger");
+    CHECK(DefaultMetricBetter("cart.iae") == "smaller");
+    CHECK(DefaultMetricBetter("cart.marginal_cost") == "smaller");
+  }
   SECTION("labels, scales and units: one per metric; a scale needs its unit") {
     CHECK_THAT(ErrorOf([&] {
                  ParseStudy(MetricsHeader() + "metric_labels = [\"IAE\"]\n" + kTwoControllers, file);
