@@ -1,7 +1,7 @@
-// `loopbench report <folder>`: one self-contained report.html (inline CSS and
-// SVG, no script, no network) and report.md of a study folder (layouts step,
-// metrics, sweep), a run folder, the parity folder of `loopbench run --engine
-// all` or the regression folder of `loopbench check`. README "Reports".
+// `loopbench report <folder>`: one self-contained report.html (inline CSS and SVG, no script, no
+// network) and report.md of a study folder (layouts step, metrics, sweep), a run folder, the parity
+// folder of `loopbench run --engine all` or the regression folder of `loopbench check`. README
+// "Reports".
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -32,15 +32,15 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-/// One metric column of the comparison table: values are shown as `scale` × the
-/// stored value in `unit`.
+/// One metric column of the comparison table: values are shown as `scale` × the stored value in
+/// `unit`.
 struct Column {
   std::string key;    ///< The key in study.json / summary.json.
   std::string label;  ///< Header text.
   std::string unit;   ///< Display unit ("" = none).
   double scale = 1;   ///< Display unit per stored unit.
-  /// Which value is best: "smaller" (magnitude), "larger" or "none"
-  /// (study.json's `better`, else DefaultMetricBetter of the key).
+  /// Which value is best: "smaller" (magnitude), "larger" or "none" (study.json's `better`, else
+  /// DefaultMetricBetter of the key).
   std::string better = "smaller";
 };
 
@@ -60,11 +60,11 @@ struct RegressionChannel {
   double delta_x = NAN;                          ///< The tube's half-width, s.
   double delta_y = NAN;                          ///< The tube's half-height, the channel's unit.
   std::optional<double> max_excursion, at_time;  ///< Outside the tube; unit, s.
-  std::optional<double> max_abs_difference,
-      difference_at;  ///< From the reference; unit, s.
+  /// The largest difference from the reference and its time; unit, s.
+  std::optional<double> max_abs_difference, difference_at;
   bool passed = false;
-  std::vector<std::string> plots;  ///< Its SVG plots (failing channels),
-                                   ///< relative to the report folder.
+  /// Its SVG plots (failing channels), relative to the reported folder.
+  std::vector<std::string> plots;
 };
 
 /// One engine of a regression.json.
@@ -86,8 +86,7 @@ struct Regression {
 
 /// Everything the page shows, read from the folder.
 struct Report {
-  std::string kind;  ///< "study (step)", "study (metrics)", "study (sweep)",
-                     ///< "run", "parity".
+  std::string kind;  ///< "study (step)", "study (metrics)", "study (sweep)", "run", "parity".
   std::string title, description;
   std::vector<std::pair<std::string, std::string>> facts;        ///< "what was compared and how".
   std::vector<std::pair<std::string, std::string>> controllers;  ///< label, how obtained.
@@ -115,16 +114,15 @@ const char kKinds[] =
     "regression folder of `loopbench "
     "check` (regression.json)";
 
-std::string Slurp(const fs::path &p) {
+std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
 }
 
-/// Parses a JSON file; a missing, unreadable or corrupt one is a ConfigError
-/// naming it.
-json ReadJsonFile(const fs::path &p, const std::string &what) {
+/// Parses a JSON file; a missing, unreadable or corrupt one is a ConfigError naming it.
+json ReadJsonFile(const fs::path& p, const std::string& what) {
   if (!fs::exists(p)) throw ConfigError(p.string() + ": missing (" + what + ")");
   std::ifstream in(p);
   if (!in) throw ConfigError(p.string() + ": cannot be read (" + what + ")");
@@ -132,24 +130,24 @@ json ReadJsonFile(const fs::path &p, const std::string &what) {
     json j = json::parse(in);
     if (!j.is_object()) throw ConfigError(p.string() + ": not a JSON object (" + what + ")");
     return j;
-  } catch (const json::exception &e) {
+  } catch (const json::exception& e) {
     throw ConfigError(p.string() + ": corrupt JSON (" + what + "): " + e.what());
   }
 }
 
-std::string Str(const json &j, const char *key) {
+std::string Str(const json& j, const char* key) {
   auto it = j.find(key);
   if (it == j.end() || !it->is_string()) return "";
   return it->get<std::string>();
 }
 
-std::optional<double> Num(const json &j, const std::string &key) {
+std::optional<double> Num(const json& j, const std::string& key) {
   auto it = j.find(key);
   if (it == j.end() || !it->is_number()) return std::nullopt;
   return it->get<double>();
 }
 
-std::string FileDateUtc(const fs::path &p) {
+std::string FileDateUtc(const fs::path& p) {
   struct stat st {};
   if (::stat(p.c_str(), &st) != 0) return "";
   const std::time_t tt = st.st_mtime;
@@ -166,7 +164,7 @@ std::string Fmt(double v) {
   return buf;
 }
 
-std::string Esc(const std::string &s) {
+std::string Esc(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
@@ -189,7 +187,7 @@ std::string Esc(const std::string &s) {
   return o;
 }
 
-std::string MdEsc(const std::string &s) {
+std::string MdEsc(const std::string& s) {
   std::string o;
   for (char c : s) {
     if (c == '|') o += "\\";
@@ -198,32 +196,31 @@ std::string MdEsc(const std::string &s) {
   return o;
 }
 
-std::vector<fs::path> Sorted(const fs::path &dir, const std::string &ext) {
+std::vector<fs::path> Sorted(const fs::path& dir, const std::string& ext) {
   std::vector<fs::path> out;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return out;
-  for (const auto &e : fs::directory_iterator(dir))
+  for (const auto& e : fs::directory_iterator(dir))
     if (e.is_regular_file() && e.path().extension() == ext) out.push_back(e.path());
   std::sort(out.begin(), out.end());
   return out;
 }
 
 /// The engine description of a run folder's summary.json, if any.
-void AddEngine(const fs::path &run_dir, Report &r) {
+void AddEngine(const fs::path& run_dir, Report& r) {
   std::ifstream in(run_dir / "summary.json");
   if (!in) return;
   try {
     const json j = json::parse(in);
     const std::string e = Str(j, "engine");
     if (!e.empty()) r.engines.insert(e);
-  } catch (const json::exception &) {
+  } catch (const json::exception&) {
   }
 }
 
-// ---- Reading the folder kinds
-// ------------------------------------------------------------
+// ---- Reading the folder kinds ------------------------------------------------------------
 
-void ReadStudy(const fs::path &dir, Report &r) {
+void ReadStudy(const fs::path& dir, Report& r) {
   const json j =
       ReadJsonFile(dir / "study.json", "the study's results, written by loopbench study");
   const std::string layout = j.contains("layout") ? Str(j, "layout") : "step";
@@ -240,24 +237,24 @@ void ReadStudy(const fs::path &dir, Report &r) {
   r.facts.push_back({"Layout", layout});
   if (!Str(j, "scenario").empty()) r.facts.push_back({"Scenario", Str(j, "scenario")});
   if (j.contains("cases") && j["cases"].is_array())
-    for (const json &c : j["cases"]) {
+    for (const json& c : j["cases"]) {
       std::string how = Str(c, "scenario");
       if (c.contains("set") && !c["set"].empty()) how += " with " + c["set"].dump();
       r.facts.push_back({"Case " + Str(c, "label"), how.empty() ? "the base scenario" : how});
     }
   if (j.contains("axes") && j["axes"].is_array())
-    for (const json &a : j["axes"]) {
+    for (const json& a : j["axes"]) {
       std::string labels;
-      const json &shown = a.contains("labels") && !a["labels"].empty() ? a["labels"] : a["values"];
+      const json& shown = a.contains("labels") && !a["labels"].empty() ? a["labels"] : a["values"];
       if (shown.is_array())
-        for (const json &l : shown)
+        for (const json& l : shown)
           labels +=
               (labels.empty() ? "" : ", ") + (l.is_string() ? l.get<std::string>() : l.dump());
       const std::string title = Str(a, "title");
       r.facts.push_back({"Axis " + (title.empty() ? "" : title + ": ") + Str(a, "key"), labels});
     }
   if (layout == "sweep" && j.contains("sweep")) {
-    const json &s = j["sweep"];
+    const json& s = j["sweep"];
     const std::string unit = Str(s, "unit");
     r.facts.push_back({"Swept key", Str(s, "key") + (unit.empty() ? "" : " (" + unit + ")")});
   }
@@ -265,7 +262,7 @@ void ReadStudy(const fs::path &dir, Report &r) {
     r.facts.push_back({"Overrides (--set)", j["overrides"].dump()});
   if (!Str(j, "baseline").empty()) r.facts.push_back({"Baseline", Str(j, "baseline")});
   if (j.contains("controllers") && j["controllers"].is_array())
-    for (const json &c : j["controllers"]) {
+    for (const json& c : j["controllers"]) {
       std::string how = Str(c, "tune") + ": " + Str(c, "summary");
       if (c.contains("set") && !c["set"].empty()) how += "; set " + c["set"].dump();
       if (!Str(c, "error").empty()) how += "; tuning failed: " + Str(c, "error");
@@ -274,7 +271,7 @@ void ReadStudy(const fs::path &dir, Report &r) {
   if (layout == "step") {
     // The units study.json gives (the display unit for E_ss and IAE).
     const json units = j.value("units", json::object());
-    auto unit = [&](const char *key, const char *fallback) {
+    auto unit = [&](const char* key, const char* fallback) {
       const std::string u = Str(units, key);
       return u.empty() ? std::string(fallback) : u;
     };
@@ -283,7 +280,7 @@ void ReadStudy(const fs::path &dir, Report &r) {
                  {"e_ss", "E_ss", unit("e_ss", ""), 1},
                  {"iae", "IAE", unit("iae", ""), 1}};
   } else {
-    for (const json &m : j.value("metrics", json::array())) {
+    for (const json& m : j.value("metrics", json::array())) {
       std::string better = Str(m, "better");
       if (better.empty()) better = DefaultMetricBetter(Str(m, "name"));
       if (better != "smaller" && better != "larger" && better != "none")
@@ -298,7 +295,7 @@ void ReadStudy(const fs::path &dir, Report &r) {
     sweep_label = Str(j["sweep"], "label");
     if (sweep_label.empty()) sweep_label = Str(j["sweep"], "key");
   }
-  for (const json &run : j["runs"]) {
+  for (const json& run : j["runs"]) {
     Row row;
     if (layout == "sweep") {
       row.group = sweep_label + " = " + Fmt(Num(run, "value").value_or(NAN));
@@ -315,8 +312,8 @@ void ReadStudy(const fs::path &dir, Report &r) {
       row.status = Str(run, "status");
       if (!Str(run, "error").empty()) row.status = "error: " + Str(run, "error");
     }
-    const json &src = layout == "step" ? run : run.value("metrics", json::object());
-    for (const Column &c : r.columns) {
+    const json& src = layout == "step" ? run : run.value("metrics", json::object());
+    for (const Column& c : r.columns) {
       const auto v = Num(src, c.key);
       row.values.push_back(v ? std::optional<double>(*v * c.scale) : std::nullopt);
     }
@@ -327,15 +324,15 @@ void ReadStudy(const fs::path &dir, Report &r) {
                                     : "Metrics per condition and controller";
   if (!Str(j, "verdicts").empty()) r.verdicts.push_back("study: " + Str(j, "verdicts"));
   if (j.contains("passed") && j["passed"].is_boolean()) r.study_passed = j["passed"].get<bool>();
-  for (const fs::path &p : Sorted(dir / "plots", ".svg"))
+  for (const fs::path& p : Sorted(dir / "plots", ".svg"))
     r.svgs.push_back({p.stem().string(), "plots/" + p.filename().string()});
-  for (const fs::path &p : Sorted(dir / "videos", ".mp4"))
+  for (const fs::path& p : Sorted(dir / "videos", ".mp4"))
     r.videos.push_back({p.stem().string(), "videos/" + p.filename().string()});
 }
 
 /// Columns = every metric of the summaries, in order of first appearance.
-void AddSummaryRow(const fs::path &run_dir, const std::string &rel, const std::string &label,
-                   Report &r) {
+void AddSummaryRow(const fs::path& run_dir, const std::string& rel, const std::string& label,
+                   Report& r) {
   const json s =
       ReadJsonFile(run_dir / "summary.json", "the run's summary, written by loopbench run");
   if (r.loopbench_version.empty()) r.loopbench_version = Str(s, "loopbench_version");
@@ -346,7 +343,7 @@ void AddSummaryRow(const fs::path &run_dir, const std::string &rel, const std::s
   for (auto it = metrics.begin(); it != metrics.end(); ++it) {
     const std::string name = it.key();
     const bool known = std::any_of(r.columns.begin(), r.columns.end(),
-                                   [&](const Column &c) { return c.key == name; });
+                                   [&](const Column& c) { return c.key == name; });
     if (!known) r.columns.push_back({name, name, Str(units, name.c_str()), 1});
   }
   Row row;
@@ -357,23 +354,23 @@ void AddSummaryRow(const fs::path &run_dir, const std::string &rel, const std::s
   r.rows.push_back(std::move(row));
 }
 
-void FillSummaryValues(const fs::path &base, Report &r) {
-  for (Row &row : r.rows) {
+void FillSummaryValues(const fs::path& base, Report& r) {
+  for (Row& row : r.rows) {
     const json s = ReadJsonFile(base / row.folder / "summary.json", "the run's summary");
     const json metrics = s.value("metrics", json::object());
     row.values.clear();
-    for (const Column &c : r.columns) row.values.push_back(Num(metrics, c.key));
+    for (const Column& c : r.columns) row.values.push_back(Num(metrics, c.key));
   }
 }
 
-void AddRunMedia(const fs::path &run_dir, const std::string &rel, const std::string &label,
-                 Report &r) {
-  for (const fs::path &p : Sorted(run_dir / "plots", ".svg"))
+void AddRunMedia(const fs::path& run_dir, const std::string& rel, const std::string& label,
+                 Report& r) {
+  for (const fs::path& p : Sorted(run_dir / "plots", ".svg"))
     r.svgs.push_back({label + ": " + p.stem().string(), rel + "plots/" + p.filename().string()});
   if (fs::exists(run_dir / "video.mp4")) r.videos.push_back({label, rel + "video.mp4"});
 }
 
-void ReadRun(const fs::path &dir, Report &r) {
+void ReadRun(const fs::path& dir, Report& r) {
   r.kind = "run";
   r.title = "Run " + dir.filename().string();
   AddSummaryRow(dir, ".", dir.filename().string(), r);
@@ -389,7 +386,7 @@ void ReadRun(const fs::path &dir, Report &r) {
   AddRunMedia(dir, "", "run", r);
 }
 
-void ReadParity(const fs::path &dir, Report &r) {
+void ReadParity(const fs::path& dir, Report& r) {
   const json p = ReadJsonFile(dir / "parity.json", "the engines' parity, written by loopbench run");
   r.kind = "parity";
   r.title = "Engines compared: " + Str(p, "scenario");
@@ -400,13 +397,13 @@ void ReadParity(const fs::path &dir, Report &r) {
   const json engines = p.value("engines", json::object());
   for (auto it = engines.begin(); it != engines.end(); ++it) {
     const std::string name = it.key();
-    const json &e = it.value();
+    const json& e = it.value();
     if (!e.is_object()) continue;
     std::string failed;
     const json channels = e.contains("channels") ? e["channels"] : json::object();
     for (auto ct = channels.begin(); ct != channels.end(); ++ct) {
       const std::string ch = ct.key();
-      const json &c = ct.value();
+      const json& c = ct.value();
       if (c.is_object() && !c.value("passed", true))
         if (!c.value("passed", true))
           failed += (failed.empty() ? "" : ", ") + ch + " (max excursion " +
@@ -422,22 +419,21 @@ void ReadParity(const fs::path &dir, Report &r) {
   FillSummaryValues(dir, r);
   r.mark_best = false;
   r.table_title = "Metrics per engine";
-  for (const Row &row : r.rows) AddRunMedia(dir / row.folder, row.folder + "/", row.label, r);
+  for (const Row& row : r.rows) AddRunMedia(dir / row.folder, row.folder + "/", row.label, r);
   if (fs::exists(dir / "parity.mp4"))
     r.videos.insert(r.videos.begin(), {"engines side by side", "parity.mp4"});
 }
 
-// ---- Regression verdicts (regression.json of `loopbench check`)
-// -------------------------
+// ---- Regression verdicts (regression.json of `loopbench check`) -------------------------
 
-/// Reads `base / rel` (a regression.json) strictly: a missing or corrupt file,
-/// or one without the fields check writes (passed, engines{passed,
-/// channels{passed, ...}}), is a ConfigError naming it.
-Regression ReadRegressionFile(const fs::path &base, const fs::path &rel) {
+/// Reads `base / rel` (a regression.json) strictly: a missing or corrupt file, or one without the
+/// fields check writes (passed, engines{passed, channels{passed, ...}}), is a ConfigError naming
+/// it.
+Regression ReadRegressionFile(const fs::path& base, const fs::path& rel) {
   const fs::path path = base / rel;
   const json j = ReadJsonFile(path, "the regression verdicts, written by loopbench check");
   const std::string name = path.string();
-  auto corrupt = [&](const std::string &what) {
+  auto corrupt = [&](const std::string& what) {
     return ConfigError(name + ": corrupt regression.json: " + what +
                        " (expected what loopbench check writes: passed, engines {<engine>: "
                        "{passed, channels {<channel>: {passed, tolerance, max_excursion, "
@@ -451,7 +447,7 @@ Regression ReadRegressionFile(const fs::path &base, const fs::path &rel) {
   g.passed = j["passed"].get<bool>();
   const fs::path dir = rel.parent_path();
   for (auto it = j["engines"].begin(); it != j["engines"].end(); ++it) {
-    const json &e = it.value();
+    const json& e = it.value();
     if (!e.is_object() || !e.contains("passed") || !e["passed"].is_boolean())
       throw corrupt("engine \"" + it.key() + "\" has no boolean \"passed\"");
     if (!e.contains("channels") || !e["channels"].is_object())
@@ -462,16 +458,16 @@ Regression ReadRegressionFile(const fs::path &base, const fs::path &rel) {
     re.diverged = e.value("diverged", false);
     re.reference = Str(e, "reference");
     if (e.contains("reference_info") && e["reference_info"].is_object()) {
-      const json &ri = e["reference_info"];
+      const json& ri = e["reference_info"];
       re.reference += ": blessed " + Str(ri, "date") + " by loopbench " +
                       Str(ri, "loopbench_version") + " (" + Str(ri, "build_type") + "), " +
                       Str(ri, "engine_description");
     }
     if (e.contains("warnings") && e["warnings"].is_array())
-      for (const json &w : e["warnings"])
+      for (const json& w : e["warnings"])
         if (w.is_string()) re.warnings.push_back(w.get<std::string>());
     for (auto ct = e["channels"].begin(); ct != e["channels"].end(); ++ct) {
-      const json &c = ct.value();
+      const json& c = ct.value();
       if (!c.is_object() || !c.contains("passed") || !c["passed"].is_boolean())
         throw corrupt("channel \"" + ct.key() + "\" of engine \"" + it.key() +
                       "\" has no boolean \"passed\"");
@@ -489,7 +485,7 @@ Regression ReadRegressionFile(const fs::path &base, const fs::path &rel) {
       const std::string plot = Str(c, "plot");  // plots/<engine>__<channel>.png
       if (!plot.empty() && plot.size() > 4) {
         const std::string stem = plot.substr(0, plot.size() - 4);
-        for (const std::string &f : {stem + ".svg", stem + "__difference.svg"})
+        for (const std::string& f : {stem + ".svg", stem + "__difference.svg"})
           if (fs::exists(base / dir / f)) rc.plots.push_back((dir / f).generic_string());
       }
       re.channels.push_back(std::move(rc));
@@ -499,13 +495,12 @@ Regression ReadRegressionFile(const fs::path &base, const fs::path &rel) {
   return g;
 }
 
-/// The verdict lines of one regression.json: per engine, passed or the channels
-/// outside.
-void AddRegressionVerdicts(const Regression &g, Report &r) {
-  for (const RegressionEngine &e : g.engines) {
+/// The verdict lines of one regression.json: per engine, passed or the channels outside.
+void AddRegressionVerdicts(const Regression& g, Report& r) {
+  for (const RegressionEngine& e : g.engines) {
     size_t outside = 0;
     std::string failed;
-    for (const RegressionChannel &c : e.channels) {
+    for (const RegressionChannel& c : e.channels) {
       if (c.passed) continue;
       ++outside;
       failed += (failed.empty() ? "" : "; ") + c.channel +
@@ -524,11 +519,10 @@ void AddRegressionVerdicts(const Regression &g, Report &r) {
   }
 }
 
-/// Every regression.json in `dir` and up to three folder levels below it,
-/// sorted by path: where `loopbench check <run folder> --out <folder>` puts one
-/// (`<folder>/<scenario>/`), for a run folder, a parity folder's engine folder
-/// or a study's run folder (`runs/<run>/<scenario>/`).
-void ReadRegressions(const fs::path &dir, Report &r) {
+/// Every regression.json in `dir` and up to three folder levels below it, sorted by path: where
+/// `loopbench check <run folder> --out <folder>` puts one (`<folder>/<scenario>/`), for a run
+/// folder, a parity folder's engine folder or a study's run folder (`runs/<run>/<scenario>/`).
+void ReadRegressions(const fs::path& dir, Report& r) {
   std::vector<fs::path> found;
   std::error_code ec;
   for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
@@ -538,12 +532,12 @@ void ReadRegressions(const fs::path &dir, Report &r) {
       found.push_back(fs::relative(it->path(), dir));
   }
   std::sort(found.begin(), found.end());
-  for (const fs::path &rel : found) {
+  for (const fs::path& rel : found) {
     r.regressions.push_back(ReadRegressionFile(dir, rel));
     AddRegressionVerdicts(r.regressions.back(), r);
-    for (const RegressionEngine &e : r.regressions.back().engines)
-      for (const RegressionChannel &c : e.channels)
-        for (const std::string &f : c.plots)
+    for (const RegressionEngine& e : r.regressions.back().engines)
+      for (const RegressionChannel& c : e.channels)
+        for (const std::string& f : c.plots)
           r.svgs.push_back(
               {"regression " + e.engine + ": " + c.channel +
                    (f.find("__difference") != std::string::npos ? " minus reference" : ""),
@@ -551,13 +545,12 @@ void ReadRegressions(const fs::path &dir, Report &r) {
   }
 }
 
-/// The regression folder `loopbench check` writes: regression.json,
-/// regression.md, plots/ of the failing channels and (for a scenario checked)
-/// one run folder per engine.
-void ReadRegressionFolder(const fs::path &dir, Report &r) {
+/// The regression folder `loopbench check` writes: regression.json, regression.md, plots/ of the
+/// failing channels and (for a scenario checked) one run folder per engine.
+void ReadRegressionFolder(const fs::path& dir, Report& r) {
   r.kind = "regression";
   r.regressions.push_back(ReadRegressionFile(dir, "regression.json"));
-  const Regression &g = r.regressions.back();
+  const Regression& g = r.regressions.back();
   const json j = ReadJsonFile(dir / "regression.json", "the regression verdicts");
   r.title = "Regression: " + g.scenario;
   r.loopbench_version = Str(j, "loopbench_version");
@@ -567,17 +560,17 @@ void ReadRegressionFolder(const fs::path &dir, Report &r) {
                      "every stored channel of each engine's run with the engine's "
                      "stored reference, by the csv-compare tube (README "
                      "\"Regression\")"});
-  for (const RegressionEngine &e : g.engines) {
+  for (const RegressionEngine& e : g.engines) {
     r.facts.push_back({"Reference " + e.engine, e.reference});
-    for (const std::string &w : e.warnings) r.facts.push_back({"Warning " + e.engine, w});
+    for (const std::string& w : e.warnings) r.facts.push_back({"Warning " + e.engine, w});
     r.engines.insert(e.engine);
   }
   AddRegressionVerdicts(g, r);
-  for (const RegressionEngine &e : g.engines) {
+  for (const RegressionEngine& e : g.engines) {
     if (fs::exists(dir / e.engine / "summary.json"))
       AddSummaryRow(dir / e.engine, e.engine, e.engine, r);
-    for (const RegressionChannel &c : e.channels)
-      for (const std::string &f : c.plots)
+    for (const RegressionChannel& c : e.channels)
+      for (const std::string& f : c.plots)
         r.svgs.push_back({e.engine + ": " + c.channel +
                               (f.find("__difference") != std::string::npos ? " minus reference"
                                                                            : " against the "
@@ -587,29 +580,26 @@ void ReadRegressionFolder(const fs::path &dir, Report &r) {
   }
   if (!r.rows.empty()) {
     r.engines.clear();  // the run folders' engine descriptions are the fuller names
-    for (const Row &row : r.rows) AddEngine(dir / row.folder, r);
+    for (const Row& row : r.rows) AddEngine(dir / row.folder, r);
   }
   FillSummaryValues(dir, r);
   r.mark_best = false;
   r.table_title = "Metrics per engine";
 }
 
-// ---- Best values
-// -------------------------------------------------------------------------
+// ---- Best values -------------------------------------------------------------------------
 
-/// best[i][c]: row i holds the best value of column c in its group: among the
-/// rows of the group whose status is "ok" and whose value is defined, the
-/// smallest magnitude (column better = "smaller") or the largest value
-/// ("larger"; "none": no best), when the group has at least two rows (ties are
-/// all best; a lone ok row among unstable ones is best).
-std::vector<std::vector<bool>> BestCells(const Report &r) {
+/// best[i][c]: row i holds the best value of column c in its group: among the rows of the group
+/// whose status is "ok" and whose value is defined, the smallest magnitude (column better =
+/// "smaller") or the largest value ("larger"; "none": no best), when the group has at least two
+/// rows (ties are all best; a lone ok row among unstable ones is best).
+std::vector<std::vector<bool>> BestCells(const Report& r) {
   std::vector<std::vector<bool>> best(r.rows.size(), std::vector<bool>(r.columns.size(), false));
   if (!r.mark_best) return best;
   for (size_t c = 0; c < r.columns.size(); ++c) {
-    const std::string &better = r.columns[c].better;
+    const std::string& better = r.columns[c].better;
     if (better == "none") continue;
-    // The quantity minimised: |v| for smaller-is-better, -v for
-    // larger-is-better.
+    // The quantity minimised: |v| for smaller-is-better, -v for larger-is-better.
     auto cost = [&](size_t i) {
       const double v = *r.rows[i].values[c];
       return better == "larger" ? -v : std::fabs(v);
@@ -617,11 +607,11 @@ std::vector<std::vector<bool>> BestCells(const Report &r) {
     std::map<std::string, std::vector<size_t>> groups;
     std::map<std::string, size_t> group_size;
     for (size_t i = 0; i < r.rows.size(); ++i) {
-      const auto &v = r.rows[i].values[c];
+      const auto& v = r.rows[i].values[c];
       ++group_size[r.rows[i].group];
       if (r.rows[i].status == "ok" && v && std::isfinite(*v)) groups[r.rows[i].group].push_back(i);
     }
-    for (const auto &[g, idx] : groups) {
+    for (const auto& [g, idx] : groups) {
       if (group_size[g] < 2) continue;
       double m = INFINITY;
       for (size_t i : idx) m = std::min(m, cost(i));
@@ -631,17 +621,16 @@ std::vector<std::vector<bool>> BestCells(const Report &r) {
   return best;
 }
 
-bool Flagged(const Row &row) { return row.status != "ok"; }
+bool Flagged(const Row& row) { return row.status != "ok"; }
 
-// ---- SVG
-// ---------------------------------------------------------------------------------
+// ---- SVG ---------------------------------------------------------------------------------
 
-const char *const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
+const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
                                 "#9467bd", "#8c564b", "#e377c2", "#17becf"};
 
-/// The study's SVG text without its XML prolog, its ids prefixed with `prefix`
-/// (and the references to them), sized by the page's CSS.
-std::string InlineSvg(const std::string &text, const std::string &prefix) {
+/// The study's SVG text without its XML prolog, its ids prefixed with `prefix` (and the
+/// references to them), sized by the page's CSS.
+std::string InlineSvg(const std::string& text, const std::string& prefix) {
   const size_t start = text.find("<svg");
   if (start == std::string::npos) return "";
   std::string s = text.substr(start);
@@ -668,14 +657,14 @@ std::vector<double> Ticks(double lo, double hi) {
   return t;
 }
 
-/// A grouped bar chart of column `c`: one group of bars per row group, one bar
-/// per row label (in its colour), bars from 0; n/a where a row has no value, a
-/// hatched outline where the row's status is not ok.
-std::string BarChart(const Report &r, size_t c, const std::vector<std::string> &groups,
-                     const std::vector<std::string> &labels) {
+/// A grouped bar chart of column `c`: one group of bars per row group, one bar per row label
+/// (in its colour), bars from 0; n/a where a row has no value, a hatched outline where the
+/// row's status is not ok.
+std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& groups,
+                     const std::vector<std::string>& labels) {
   const double W = 640, H = 300, left = 70, right = 10, top = 30, bottom = 60;
   double lo = 0, hi = 0;
-  for (const Row &row : r.rows)
+  for (const Row& row : r.rows)
     if (row.values[c] && std::isfinite(*row.values[c])) {
       lo = std::min(lo, *row.values[c]);
       hi = std::max(hi, *row.values[c]);
@@ -685,7 +674,7 @@ std::string BarChart(const Report &r, size_t c, const std::vector<std::string> &
   lo = std::min(lo, ticks.front());
   hi = std::max(hi, ticks.back());
   auto y = [&](double v) { return top + (hi - v) / (hi - lo) * (H - top - bottom); };
-  const Column &col = r.columns[c];
+  const Column& col = r.columns[c];
   const std::string axis = col.label + (col.unit.empty() ? "" : " (" + col.unit + ")");
   std::ostringstream o;
   o << "<svg class=\"bars\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 " << W << ' ' << H
@@ -704,11 +693,11 @@ std::string BarChart(const Report &r, size_t c, const std::vector<std::string> &
   const double bw = gw * 0.8 / std::max<size_t>(1, labels.size());
   for (size_t g = 0; g < groups.size(); ++g) {
     const double gx = left + g * gw + gw * 0.1;
-    for (const Row &row : r.rows) {
+    for (const Row& row : r.rows) {
       if (row.group != groups[g]) continue;
       const size_t k = std::find(labels.begin(), labels.end(), row.label) - labels.begin();
       const double x = gx + k * bw;
-      const auto &v = row.values[c];
+      const auto& v = row.values[c];
       if (!v || !std::isfinite(*v)) {
         o << "<text x=\"" << x + bw / 2 << "\" y=\"" << y(0) - 3
           << "\" text-anchor=\"middle\" font-size=\"9\">n/a</text>";
@@ -717,9 +706,7 @@ std::string BarChart(const Report &r, size_t c, const std::vector<std::string> &
       const double y0 = y(std::max(0.0, *v)), y1 = y(std::min(0.0, *v));
       o << "<rect x=\"" << x << "\" y=\"" << y0 << "\" width=\"" << bw * 0.9 << "\" height=\""
         << std::max(0.5, y1 - y0) << "\" fill=\"" << kColours[k % 8] << "\""
-        << (Flagged(row) ? " fill-opacity=\"0.35\" stroke=\"#000\" "
-                           "stroke-dasharray=\"3 2\""
-                         : "")
+        << (Flagged(row) ? " fill-opacity=\"0.35\" stroke=\"#000\" stroke-dasharray=\"3 2\"" : "")
         << "><title>"
         << Esc(row.group + ", " + row.label + ": " + Fmt(*v) + " " + col.unit +
                (Flagged(row) ? " (" + row.status + ")" : ""))
@@ -743,37 +730,35 @@ std::string BarChart(const Report &r, size_t c, const std::vector<std::string> &
   return o.str();
 }
 
-// ---- Writing
-// -----------------------------------------------------------------------------
+// ---- Writing -----------------------------------------------------------------------------
 
-const char kCss[] =
-    R"(body{font-family:sans-serif;margin:2em;max-width:1200px;color:#222}
+const char kCss[] = R"(body{font-family:sans-serif;margin:2em;max-width:1200px;color:#222}
 table{border-collapse:collapse;margin:1em 0}th,td{border:1px solid #bbb;padding:3px 8px}
 td.num{text-align:right;font-variant-numeric:tabular-nums}td.best{background:#d9f2d9;font-weight:bold}
 tr.flag td,tr.fail td{background:#fde2e2}td.status{font-style:italic}
 p.outcome{font-size:1.15em;font-weight:bold;padding:.4em .8em;border-left:6px solid}
 p.outcome.good{border-color:#2ca02c;background:#eef8ee}p.outcome.bad{border-color:#d62728;background:#fdeeee}
 figure{margin:1em 0}figure svg{width:100%;height:auto;max-width:960px;display:block;border:1px solid #eee}
-video{max-width:100%;display:block}dt{font-weight:bold}dd{margin:0 0 .4em 1.5em})";
+div.wide{overflow-x:auto}video{max-width:100%;display:block}dt{font-weight:bold}dd{margin:0 0 .4em 1.5em})";
 
-std::string StatusText(const Row &row) { return row.status.empty() ? "?" : row.status; }
+std::string StatusText(const Row& row) { return row.status.empty() ? "?" : row.status; }
 
-std::string HeaderOf(const Column &c) {
+std::string HeaderOf(const Column& c) {
   return c.label + (c.unit.empty() ? "" : " (" + c.unit + ")");
 }
 
-void Unique(std::vector<std::string> &v, const std::string &s) {
+void Unique(std::vector<std::string>& v, const std::string& s) {
   if (std::find(v.begin(), v.end(), s) == v.end()) v.push_back(s);
 }
 
-/// The one-line outcome at the top of the page: runs ok / not ok (with the
-/// statuses), the parity, regression and study verdicts.
-std::string OutcomeLine(const Report &r) {
+/// The one-line outcome at the top of the page: runs ok / not ok (with the statuses), the parity,
+/// regression and study verdicts.
+std::string OutcomeLine(const Report& r) {
   std::vector<std::string> parts;
   if (!r.rows.empty()) {
     size_t ok = 0;
     std::map<std::string, int> not_ok;
-    for (const Row &row : r.rows) {
+    for (const Row& row : r.rows) {
       if (Flagged(row)) {
         ++not_ok[row.status.rfind("error", 0) == 0 ? "error" : StatusText(row)];
       } else {
@@ -784,7 +769,7 @@ std::string OutcomeLine(const Report &r) {
     if (ok < r.rows.size()) {
       runs += ", " + std::to_string(r.rows.size() - ok) + " not ok (";
       bool first = true;
-      for (const auto &[status, n] : not_ok) {
+      for (const auto& [status, n] : not_ok) {
         runs += (first ? "" : ", ") + status + " " + std::to_string(n);
         first = false;
       }
@@ -796,8 +781,8 @@ std::string OutcomeLine(const Report &r) {
   if (!r.regressions.empty()) {
     std::vector<std::string> failed;
     size_t engines = 0;
-    for (const Regression &g : r.regressions)
-      for (const RegressionEngine &e : g.engines) {
+    for (const Regression& g : r.regressions)
+      for (const RegressionEngine& e : g.engines) {
         ++engines;
         if (!e.passed) failed.push_back(g.scenario + " " + e.engine);
       }
@@ -806,7 +791,7 @@ std::string OutcomeLine(const Report &r) {
                       (engines == 1 ? "" : "s") + ")");
     } else {
       std::string f;
-      for (const std::string &x : failed) f += (f.empty() ? "" : ", ") + x;
+      for (const std::string& x : failed) f += (f.empty() ? "" : ", ") + x;
       parts.push_back("regression FAILED (" + f + ")");
     }
   }
@@ -817,22 +802,21 @@ std::string OutcomeLine(const Report &r) {
   return parts.empty() ? line + "none" : line;
 }
 
-std::string TubeText(const RegressionChannel &c) {
+std::string TubeText(const RegressionChannel& c) {
   return "tol " + Fmt(c.tolerance) + ": \u00b1" + Fmt(c.delta_x) + " s \u00d7 \u00b1" +
          Fmt(c.delta_y) + (c.unit.empty() ? "" : " " + c.unit);
 }
 
-std::string OptFmt(const std::optional<double> &v) { return v ? Fmt(*v) : "n/a"; }
+std::string OptFmt(const std::optional<double>& v) { return v ? Fmt(*v) : "n/a"; }
 
-std::string Html(const Report &r, const fs::path &folder, const fs::path &out_dir) {
+std::string Html(const Report& r, const fs::path& folder, const fs::path& out_dir) {
   const auto best = BestCells(r);
   const fs::path rel_base = fs::relative(folder, out_dir);
-  auto rel = [&](const std::string &f) {
+  auto rel = [&](const std::string& f) {
     return (rel_base / f).lexically_normal().generic_string();
   };
   std::ostringstream o;
-  o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta "
-       "charset=\"utf-8\">\n<title>"
+  o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
     << Esc(r.title) << "</title>\n<style>\n"
     << kCss << "\n</style>\n</head>\n<body>\n";
   o << "<h1>" << Esc(r.title) << "</h1>\n";
@@ -843,16 +827,15 @@ std::string Html(const Report &r, const fs::path &folder, const fs::path &out_di
   if (!r.description.empty()) o << "<p class=\"description\">" << Esc(r.description) << "</p>\n";
   o << "<h2>What was compared and how</h2>\n<dl class=\"facts\">\n";
   o << "<dt>Folder kind</dt><dd>" << Esc(r.kind) << "</dd>\n";
-  for (const auto &[k, v] : r.facts) o << "<dt>" << Esc(k) << "</dt><dd>" << Esc(v) << "</dd>\n";
+  for (const auto& [k, v] : r.facts) o << "<dt>" << Esc(k) << "</dt><dd>" << Esc(v) << "</dd>\n";
   o << "<dt>Engines</dt><dd>";
-  for (const std::string &e : r.engines) o << Esc(e) << "<br>";
+  for (const std::string& e : r.engines) o << Esc(e) << "<br>";
   o << "</dd>\n<dt>loopbench</dt><dd>" << Esc(r.loopbench_version) << " (results written "
     << Esc(r.written) << "; report by " << Esc(LoopbenchVersion()) << ")</dd>\n</dl>\n";
   if (!r.controllers.empty()) {
-    o << "<h2>Controllers</h2>\n<table "
-         "class=\"controllers\"><tr><th>Controller</th><th>How it "
+    o << "<h2>Controllers</h2>\n<table class=\"controllers\"><tr><th>Controller</th><th>How it "
          "was obtained</th></tr>\n";
-    for (const auto &[l, h] : r.controllers)
+    for (const auto& [l, h] : r.controllers)
       o << "<tr><td>" << Esc(l) << "</td><td>" << Esc(h) << "</td></tr>\n";
     o << "</table>\n";
   }
@@ -868,13 +851,13 @@ std::string Html(const Report &r, const fs::path &folder, const fs::path &out_di
            "not ok (unstable, not settled, diverged, not run, error) are "
            "shaded red and never "
            "best.</p>\n";
-    o << "<table class=\"metrics\">\n<thead><tr><th>"
+    o << "<div class=\"wide\"><table class=\"metrics\">\n<thead><tr><th>"
       << (r.kind == "study (sweep)" ? "Value" : "Condition") << "</th><th>"
       << (r.kind == "study (sweep)"                                         ? "Case"
           : r.kind == "parity" || r.kind == "run" || r.kind == "regression" ? "Run"
                                                                             : "Controller")
       << "</th><th>Status</th>";
-    for (const Column &c : r.columns)
+    for (const Column& c : r.columns)
       o << "<th>" << Esc(HeaderOf(c))
         << (r.mark_best && c.better == "larger" ? " <span class=\"better\" title=\"larger is "
                                                   "better\">\u2191</span>"
@@ -884,20 +867,20 @@ std::string Html(const Report &r, const fs::path &folder, const fs::path &out_di
         << "</th>";
     o << "</tr></thead>\n<tbody>\n";
     for (size_t i = 0; i < r.rows.size(); ++i) {
-      const Row &row = r.rows[i];
+      const Row& row = r.rows[i];
       o << "<tr class=\"run" << (Flagged(row) ? " flag" : "") << "\"><td>" << Esc(row.group)
         << "</td><td>" << Esc(row.label) << "</td><td class=\"status\">" << Esc(StatusText(row))
         << "</td>";
       for (size_t c = 0; c < r.columns.size(); ++c) {
-        const auto &v = row.values[c];
+        const auto& v = row.values[c];
         o << "<td class=\"num" << (best[i][c] ? " best" : "") << "\">"
           << (v ? Fmt(*v) : std::string("n/a")) << "</td>";
       }
       o << "</tr>\n";
     }
-    o << "</tbody>\n</table>\n";
+    o << "</tbody>\n</table></div>\n";
   }
-  for (const Regression &g : r.regressions) {
+  for (const Regression& g : r.regressions) {
     o << "<h2>Regression: " << Esc(g.scenario) << " against its stored references</h2>\n<p>"
       << Esc(g.file) << ": " << (g.passed ? "every channel inside its tube" : "FAILED")
       << ".</p>\n<table "
@@ -905,8 +888,8 @@ std::string Html(const Report &r, const fs::path &folder, const fs::path &out_di
          "<th>Verdict</th><th>Tube</th><th>Max excursion</th><th>at t "
          "(s)</th><th>Max "
          "|diff|</th><th>at t (s)</th></tr></thead>\n<tbody>\n";
-    for (const RegressionEngine &e : g.engines)
-      for (const RegressionChannel &c : e.channels) {
+    for (const RegressionEngine& e : g.engines)
+      for (const RegressionChannel& c : e.channels) {
         const std::string u = c.unit.empty() ? "" : " " + c.unit;
         o << "<tr class=\"channel " << (c.passed ? "pass" : "fail") << "\"><td>" << Esc(e.engine)
           << "</td><td>" << Esc(c.channel) << "</td><td class=\"status\">"
@@ -920,7 +903,7 @@ std::string Html(const Report &r, const fs::path &folder, const fs::path &out_di
   }
   if (!r.verdicts.empty()) {
     o << "<h2>Verdicts</h2>\n<ul class=\"verdicts\">\n";
-    for (const std::string &v : r.verdicts) o << "<li>" << Esc(v) << "</li>\n";
+    for (const std::string& v : r.verdicts) o << "<li>" << Esc(v) << "</li>\n";
     o << "</ul>\n";
   }
   if (!r.svgs.empty()) {
@@ -937,7 +920,7 @@ std::string Html(const Report &r, const fs::path &folder, const fs::path &out_di
   }
   if (r.mark_best && !r.rows.empty()) {
     std::vector<std::string> groups, labels;
-    for (const Row &row : r.rows) {
+    for (const Row& row : r.rows) {
       Unique(groups, row.group);
       Unique(labels, row.label);
     }
@@ -947,7 +930,7 @@ std::string Html(const Report &r, const fs::path &folder, const fs::path &out_di
   }
   if (!r.videos.empty()) {
     o << "<h2>Videos</h2>\n";
-    for (const auto &[caption, file] : r.videos)
+    for (const auto& [caption, file] : r.videos)
       o << "<figure class=\"video\"><video controls preload=\"none\" src=\"" << Esc(rel(file))
         << "\"></video><figcaption>" << Esc(caption) << " (" << Esc(file)
         << ")</figcaption></figure>\n";
@@ -956,10 +939,10 @@ std::string Html(const Report &r, const fs::path &folder, const fs::path &out_di
   return o.str();
 }
 
-std::string Markdown(const Report &r, const fs::path &folder, const fs::path &out_dir) {
+std::string Markdown(const Report& r, const fs::path& folder, const fs::path& out_dir) {
   const auto best = BestCells(r);
   const fs::path rel_base = fs::relative(folder, out_dir);
-  auto rel = [&](const std::string &f) {
+  auto rel = [&](const std::string& f) {
     return (rel_base / f).lexically_normal().generic_string();
   };
   std::ostringstream o;
@@ -967,12 +950,12 @@ std::string Markdown(const Report &r, const fs::path &folder, const fs::path &ou
   o << "**" << OutcomeLine(r) << "**\n\n";
   if (!r.description.empty()) o << r.description << "\n\n";
   o << "## What was compared and how\n\n- Folder kind: " << r.kind << "\n";
-  for (const auto &[k, v] : r.facts) o << "- " << k << ": " << v << "\n";
-  for (const std::string &e : r.engines) o << "- Engine: " << e << "\n";
+  for (const auto& [k, v] : r.facts) o << "- " << k << ": " << v << "\n";
+  for (const std::string& e : r.engines) o << "- Engine: " << e << "\n";
   o << "- loopbench: " << r.loopbench_version << " (results written " << r.written << ")\n\n";
   if (!r.controllers.empty()) {
     o << "## Controllers\n\n| Controller | How it was obtained |\n|---|---|\n";
-    for (const auto &[l, h] : r.controllers) o << "| " << MdEsc(l) << " | " << MdEsc(h) << " |\n";
+    for (const auto& [l, h] : r.controllers) o << "| " << MdEsc(l) << " | " << MdEsc(h) << " |\n";
     o << "\n";
   }
   if (!r.rows.empty()) {
@@ -984,7 +967,7 @@ std::string Markdown(const Report &r, const fs::path &folder, const fs::path &ou
            "column marked \u2191 "
            "(larger is better); a column marked \u2013 has no best.\n\n";
     o << "| Condition | Run | Status |";
-    for (const Column &c : r.columns)
+    for (const Column& c : r.columns)
       o << ' ' << MdEsc(HeaderOf(c))
         << (r.mark_best && c.better == "larger" ? " \u2191"
             : r.mark_best && c.better == "none" ? " \u2013"
@@ -994,11 +977,11 @@ std::string Markdown(const Report &r, const fs::path &folder, const fs::path &ou
     for (size_t c = 0; c < r.columns.size(); ++c) o << "---:|";
     o << "\n";
     for (size_t i = 0; i < r.rows.size(); ++i) {
-      const Row &row = r.rows[i];
+      const Row& row = r.rows[i];
       o << "| " << MdEsc(row.group) << " | " << MdEsc(row.label) << " | "
         << (Flagged(row) ? "*" + MdEsc(StatusText(row)) + "*" : "ok") << " |";
       for (size_t c = 0; c < r.columns.size(); ++c) {
-        const auto &v = row.values[c];
+        const auto& v = row.values[c];
         const std::string t = v ? Fmt(*v) : "n/a";
         o << ' ' << (best[i][c] ? "**" + t + "**" : t) << " |";
       }
@@ -1006,14 +989,14 @@ std::string Markdown(const Report &r, const fs::path &folder, const fs::path &ou
     }
     o << "\n";
   }
-  for (const Regression &g : r.regressions) {
+  for (const Regression& g : r.regressions) {
     o << "## Regression: " << g.scenario << " against its stored references\n\n"
       << g.file << ": " << (g.passed ? "every channel inside its tube" : "FAILED")
       << ".\n\n| Engine | Channel | Verdict | Tube | Max excursion | at t (s) "
          "| Max \\|diff\\| "
          "| at t (s) |\n|---|---|---|---|---:|---:|---:|---:|\n";
-    for (const RegressionEngine &e : g.engines)
-      for (const RegressionChannel &c : e.channels) {
+    for (const RegressionEngine& e : g.engines)
+      for (const RegressionChannel& c : e.channels) {
         const std::string u = c.unit.empty() ? "" : " " + c.unit;
         o << "| " << e.engine << " | `" << c.channel << "` | " << (c.passed ? "pass" : "**FAIL**")
           << " | " << TubeText(c) << " | " << OptFmt(c.max_excursion) + u << " | "
@@ -1024,24 +1007,23 @@ std::string Markdown(const Report &r, const fs::path &folder, const fs::path &ou
   }
   if (!r.verdicts.empty()) {
     o << "## Verdicts\n\n";
-    for (const std::string &v : r.verdicts) o << "- " << v << "\n";
+    for (const std::string& v : r.verdicts) o << "- " << v << "\n";
     o << "\n";
   }
   if (!r.svgs.empty()) {
     o << "## Responses\n\n";
-    for (const auto &[caption, file] : r.svgs) o << "![" << caption << "](" << rel(file) << ")\n\n";
+    for (const auto& [caption, file] : r.svgs) o << "![" << caption << "](" << rel(file) << ")\n\n";
   }
   if (!r.videos.empty()) {
     o << "## Videos\n\n";
-    for (const auto &[caption, file] : r.videos)
+    for (const auto& [caption, file] : r.videos)
       o << "- [" << caption << "](" << rel(file) << ")\n";
   }
   return o.str();
 }
 
-/// Writes `text` to `path` through a temporary name in the same folder and a
-/// rename.
-void WriteAtomically(const fs::path &path, const std::string &text) {
+/// Writes `text` to `path` through a temporary name in the same folder and a rename.
+void WriteAtomically(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.string() + ".tmp-" + std::to_string(getpid());
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -1058,15 +1040,14 @@ void WriteAtomically(const fs::path &path, const std::string &text) {
 
 }  // namespace
 
-int ReportCommand(const ReportArgs &args) {
+int ReportCommand(const ReportArgs& args) {
   const fs::path folder = fs::path(args.folder);
   if (!fs::is_directory(folder))
     throw ConfigError(args.folder + ": not a folder; loopbench report takes " + kKinds);
   Report r;
   if (fs::exists(folder / "study.json") || fs::exists(folder / "study.toml") ||
       fs::exists(folder / "table.csv")) {
-    ReadStudy(folder,
-              r);  // A study folder without a readable study.json names that file.
+    ReadStudy(folder, r);  // A study folder without a readable study.json names that file.
   } else if (fs::exists(folder / "parity.json")) {
     ReadParity(folder, r);
   } else if (fs::exists(folder / "summary.json") || fs::exists(folder / "signals.csv")) {
@@ -1079,8 +1060,8 @@ int ReportCommand(const ReportArgs &args) {
                       "parity.json, summary.json, regression.json in it); it takes " +
                       kKinds);
   }
-  // A regression verdict of the folder itself (a run folder checked into
-  // itself) or of a folder below it: README "Reports".
+  // A regression verdict of the folder itself (a run folder checked into itself) or of a folder
+  // below it: README "Reports".
   if (r.kind != "regression") ReadRegressions(folder, r);
   const fs::path out_dir = args.out_dir.empty() ? folder : fs::path(args.out_dir);
   std::error_code ec;
