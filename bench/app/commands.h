@@ -101,15 +101,17 @@ int CheckCommand(const GoldenArgs& args);
 
 /// `loopbench report` arguments.
 struct ReportArgs {
-  std::string folder;   ///< A study folder, a run folder or a parity folder.
+  std::string folder;   ///< A study, run, parity or regression folder.
   std::string out_dir;  ///< Where report.html and report.md go; "" = `folder`.
 };
 
 /// `loopbench report <folder>`: report.html (self-contained: inline CSS and SVG, no script)
-/// and report.md of a study folder (any layout), a run folder or the parity folder of
-/// `run --engine all`, each written through a temporary name and renamed. 0 once written;
-/// an unknown folder kind or a missing or corrupt study.json / summary.json / parity.json is a
-/// ConfigError naming it (exit 2). README "Reports".
+/// and report.md of a study folder (any layout), a run folder, the parity folder of
+/// `run --engine all` or the regression folder of `check`, each written through a temporary name
+/// and renamed; the regression.json files in and below a run, parity or study folder add their
+/// verdicts. 0 once written; an unknown folder kind or a missing or corrupt study.json /
+/// summary.json / parity.json / regression.json is a ConfigError naming it (exit 2). README
+/// "Reports".
 int ReportCommand(const ReportArgs& args);
 
 // Shared by the commands.

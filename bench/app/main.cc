@@ -137,9 +137,12 @@ int Main(int argc, char** argv) {
   check->add_option("--out", check_args.out_dir, "output directory (default out/check/)");
 
   auto* report = app.add_subcommand(
-      "report", "report.html and report.md of a study, run or parity folder (README Reports)");
+      "report",
+      "report.html and report.md of a study, run, parity or regression folder (README Reports)");
   ReportArgs report_args;
-  report->add_option("folder", report_args.folder, "study folder, run folder or parity folder")
+  report
+      ->add_option("folder", report_args.folder,
+                   "study folder, run folder, parity folder or regression folder (loopbench check)")
       ->required();
   report->add_option("--out", report_args.out_dir, "output folder (default: the folder itself)");
 
