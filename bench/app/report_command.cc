@@ -1,6 +1,7 @@
-// `loopbench report <folder>`: one self-contained report.html (inline CSS and SVG, no script,
-// no network) and report.md of a study folder (layouts step, metrics, sweep), a run folder or
-// the parity folder of `loopbench run --engine all`. README "Reports".
+// `loopbench report <folder>`: one self-contained report.html (inline CSS and SVG, no script, no
+// network) and report.md of a study folder (layouts step, metrics, sweep), a run folder, the parity
+// folder of `loopbench run --engine all` or the regression folder of `loopbench check`. README
+// "Reports".
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -23,6 +24,7 @@
 #include "bench/app/commands.h"
 #include "bench/core/error.h"
 #include "bench/core/version.h"
+#include "bench/study/study.h"
 
 namespace lb {
 namespace {
@@ -37,6 +39,9 @@ struct Column {
   std::string label;  ///< Header text.
   std::string unit;   ///< Display unit ("" = none).
   double scale = 1;   ///< Display unit per stored unit.
+  /// Which value is best: "smaller" (magnitude), "larger" or "none" (study.json's `better`, else
+  /// DefaultMetricBetter of the key).
+  std::string better = "smaller";
 };
 
 /// One table row: a run (condition × controller, value × case, or an engine).
@@ -46,6 +51,37 @@ struct Row {
   std::string status;  ///< ok, unstable, not settled, diverged, not run, error: ...
   std::vector<std::optional<double>> values;  ///< One per column, display unit; empty = n/a.
   std::string folder;                         ///< The run folder, relative to the report.
+};
+
+/// One channel of an engine in a regression.json (`loopbench check`).
+struct RegressionChannel {
+  std::string channel, unit;
+  double tolerance = NAN;                        ///< The tube's tol (relative).
+  double delta_x = NAN;                          ///< The tube's half-width, s.
+  double delta_y = NAN;                          ///< The tube's half-height, the channel's unit.
+  std::optional<double> max_excursion, at_time;  ///< Outside the tube; unit, s.
+  /// The largest difference from the reference and its time; unit, s.
+  std::optional<double> max_abs_difference, difference_at;
+  bool passed = false;
+  /// Its SVG plots (failing channels), relative to the reported folder.
+  std::vector<std::string> plots;
+};
+
+/// One engine of a regression.json.
+struct RegressionEngine {
+  std::string engine;
+  bool passed = false, diverged = false;
+  std::string reference;  ///< The reference CSV and what its sidecar says.
+  std::vector<std::string> warnings;
+  std::vector<RegressionChannel> channels;
+};
+
+/// One regression.json, read strictly.
+struct Regression {
+  std::string file;  ///< Relative to the reported folder.
+  std::string scenario;
+  bool passed = false;
+  std::vector<RegressionEngine> engines;
 };
 
 /// Everything the page shows, read from the folder.
@@ -61,15 +97,22 @@ struct Report {
   std::vector<Column> columns;
   std::vector<Row> rows;
   bool mark_best = true;
-  std::vector<std::string> verdicts;                        ///< Parity or study verdict lines.
+  std::vector<std::string> verdicts;    ///< Parity, regression or study verdict lines.
+  std::optional<bool> parity_passed;    ///< A parity folder's verdict.
+  std::optional<bool> study_passed;     ///< study.json's `passed`.
+  std::vector<Regression> regressions;  ///< Every regression.json found (ReadRegressions).
   std::vector<std::pair<std::string, std::string>> svgs;    ///< caption, file (relative).
   std::vector<std::pair<std::string, std::string>> videos;  ///< caption, file (relative).
 };
 
 const char kKinds[] =
-    "a study folder (study.json, written by `loopbench study`; layouts step, metrics, sweep), a "
-    "run folder (summary.json and signals.csv, written by `loopbench run`) or the parity folder "
-    "of `loopbench run --engine all` (parity.json)";
+    "a study folder (study.json, written by `loopbench "
+    "study`; layouts step, metrics, sweep), a "
+    "run folder (summary.json and signals.csv, written by "
+    "`loopbench run`), the parity folder "
+    "of `loopbench run --engine all` (parity.json) or the "
+    "regression folder of `loopbench "
+    "check` (regression.json)";
 
 std::string Slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -237,9 +280,15 @@ void ReadStudy(const fs::path& dir, Report& r) {
                  {"e_ss", "E_ss", unit("e_ss", ""), 1},
                  {"iae", "IAE", unit("iae", ""), 1}};
   } else {
-    for (const json& m : j.value("metrics", json::array()))
+    for (const json& m : j.value("metrics", json::array())) {
+      std::string better = Str(m, "better");
+      if (better.empty()) better = DefaultMetricBetter(Str(m, "name"));
+      if (better != "smaller" && better != "larger" && better != "none")
+        throw ConfigError((dir / "study.json").string() + ": metric \"" + Str(m, "name") +
+                          "\" has better = \"" + better + "\"; expected smaller, larger or none");
       r.columns.push_back({Str(m, "name"), Str(m, "label"), Str(m, "display_unit"),
-                           Num(m, "display_scale").value_or(1.0)});
+                           Num(m, "display_scale").value_or(1.0), better});
+    }
   }
   std::string sweep_label = "value";
   if (layout == "sweep" && j.contains("sweep")) {
@@ -274,6 +323,7 @@ void ReadStudy(const fs::path& dir, Report& r) {
   r.table_title = layout == "sweep" ? "Metrics per swept value and case"
                                     : "Metrics per condition and controller";
   if (!Str(j, "verdicts").empty()) r.verdicts.push_back("study: " + Str(j, "verdicts"));
+  if (j.contains("passed") && j["passed"].is_boolean()) r.study_passed = j["passed"].get<bool>();
   for (const fs::path& p : Sorted(dir / "plots", ".svg"))
     r.svgs.push_back({p.stem().string(), "plots/" + p.filename().string()});
   for (const fs::path& p : Sorted(dir / "videos", ".mp4"))
@@ -364,7 +414,8 @@ void ReadParity(const fs::path& dir, Report& r) {
                          (e.value("passed", false) ? "passed" : "FAILED: " + failed));
     if (fs::exists(dir / name / "summary.json")) AddSummaryRow(dir / name, name, name, r);
   }
-  r.verdicts.push_back(std::string("parity: ") + (p.value("passed", false) ? "passed" : "FAILED"));
+  r.parity_passed = p.value("passed", false);
+  r.verdicts.push_back(std::string("parity: ") + (*r.parity_passed ? "passed" : "FAILED"));
   FillSummaryValues(dir, r);
   r.mark_best = false;
   r.table_title = "Metrics per engine";
@@ -373,15 +424,186 @@ void ReadParity(const fs::path& dir, Report& r) {
     r.videos.insert(r.videos.begin(), {"engines side by side", "parity.mp4"});
 }
 
+// ---- Regression verdicts (regression.json of `loopbench check`) -------------------------
+
+/// Reads `base / rel` (a regression.json) strictly: a missing or corrupt file, or one without the
+/// fields check writes (passed, engines{passed, channels{passed, ...}}), is a ConfigError naming
+/// it.
+Regression ReadRegressionFile(const fs::path& base, const fs::path& rel) {
+  const fs::path path = base / rel;
+  const json j = ReadJsonFile(path, "the regression verdicts, written by loopbench check");
+  const std::string name = path.string();
+  auto corrupt = [&](const std::string& what) {
+    return ConfigError(name + ": corrupt regression.json: " + what +
+                       " (expected what loopbench check writes: passed, engines {<engine>: "
+                       "{passed, channels {<channel>: {passed, tolerance, max_excursion, "
+                       "...}}}})");
+  };
+  if (!j.contains("passed") || !j["passed"].is_boolean()) throw corrupt("no boolean \"passed\"");
+  if (!j.contains("engines") || !j["engines"].is_object()) throw corrupt("no \"engines\" object");
+  Regression g;
+  g.file = rel.generic_string();
+  g.scenario = Str(j, "scenario");
+  g.passed = j["passed"].get<bool>();
+  const fs::path dir = rel.parent_path();
+  for (auto it = j["engines"].begin(); it != j["engines"].end(); ++it) {
+    const json& e = it.value();
+    if (!e.is_object() || !e.contains("passed") || !e["passed"].is_boolean())
+      throw corrupt("engine \"" + it.key() + "\" has no boolean \"passed\"");
+    if (!e.contains("channels") || !e["channels"].is_object())
+      throw corrupt("engine \"" + it.key() + "\" has no \"channels\" object");
+    RegressionEngine re;
+    re.engine = it.key();
+    re.passed = e["passed"].get<bool>();
+    re.diverged = e.value("diverged", false);
+    re.reference = Str(e, "reference");
+    if (e.contains("reference_info") && e["reference_info"].is_object()) {
+      const json& ri = e["reference_info"];
+      re.reference += ": blessed " + Str(ri, "date") + " by loopbench " +
+                      Str(ri, "loopbench_version") + " (" + Str(ri, "build_type") + "), " +
+                      Str(ri, "engine_description");
+    }
+    if (e.contains("warnings") && e["warnings"].is_array())
+      for (const json& w : e["warnings"])
+        if (w.is_string()) re.warnings.push_back(w.get<std::string>());
+    for (auto ct = e["channels"].begin(); ct != e["channels"].end(); ++ct) {
+      const json& c = ct.value();
+      if (!c.is_object() || !c.contains("passed") || !c["passed"].is_boolean())
+        throw corrupt("channel \"" + ct.key() + "\" of engine \"" + it.key() +
+                      "\" has no boolean \"passed\"");
+      RegressionChannel rc;
+      rc.channel = ct.key();
+      rc.unit = Str(c, "unit");
+      rc.tolerance = Num(c, "tolerance").value_or(NAN);
+      rc.delta_x = Num(c, "delta_x").value_or(NAN);
+      rc.delta_y = Num(c, "delta_y").value_or(NAN);
+      rc.max_excursion = Num(c, "max_excursion");
+      rc.at_time = Num(c, "at_time");
+      rc.max_abs_difference = Num(c, "max_abs_difference");
+      rc.difference_at = Num(c, "max_difference_at");
+      rc.passed = c["passed"].get<bool>();
+      const std::string plot = Str(c, "plot");  // plots/<engine>__<channel>.png
+      if (!plot.empty() && plot.size() > 4) {
+        const std::string stem = plot.substr(0, plot.size() - 4);
+        for (const std::string& f : {stem + ".svg", stem + "__difference.svg"})
+          if (fs::exists(base / dir / f)) rc.plots.push_back((dir / f).generic_string());
+      }
+      re.channels.push_back(std::move(rc));
+    }
+    g.engines.push_back(std::move(re));
+  }
+  return g;
+}
+
+/// The verdict lines of one regression.json: per engine, passed or the channels outside.
+void AddRegressionVerdicts(const Regression& g, Report& r) {
+  for (const RegressionEngine& e : g.engines) {
+    size_t outside = 0;
+    std::string failed;
+    for (const RegressionChannel& c : e.channels) {
+      if (c.passed) continue;
+      ++outside;
+      failed += (failed.empty() ? "" : "; ") + c.channel +
+                " at t = " + (c.at_time ? Fmt(*c.at_time) : "?") + " s by " +
+                (c.max_excursion ? Fmt(*c.max_excursion) : "?") + " " + c.unit;
+    }
+    std::string line = "regression " + g.scenario + " " + e.engine + ": ";
+    if (e.passed) {
+      line += "passed (" + std::to_string(e.channels.size()) + " channels in the tube)";
+    } else {
+      line += "FAILED: " + std::string(e.diverged ? "the run diverged; " : "") +
+              std::to_string(outside) + " of " + std::to_string(e.channels.size()) +
+              " channels outside the tube" + (failed.empty() ? "" : ": " + failed);
+    }
+    r.verdicts.push_back(line + " (" + g.file + ")");
+  }
+}
+
+/// Every regression.json in `dir` and up to three folder levels below it, sorted by path: where
+/// `loopbench check <run folder> --out <folder>` puts one (`<folder>/<scenario>/`), for a run
+/// folder, a parity folder's engine folder or a study's run folder (`runs/<run>/<scenario>/`).
+void ReadRegressions(const fs::path& dir, Report& r) {
+  std::vector<fs::path> found;
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    if (it->is_directory() && it.depth() >= 3) it.disable_recursion_pending();
+    if (it->is_regular_file() && it->path().filename() == "regression.json")
+      found.push_back(fs::relative(it->path(), dir));
+  }
+  std::sort(found.begin(), found.end());
+  for (const fs::path& rel : found) {
+    r.regressions.push_back(ReadRegressionFile(dir, rel));
+    AddRegressionVerdicts(r.regressions.back(), r);
+    for (const RegressionEngine& e : r.regressions.back().engines)
+      for (const RegressionChannel& c : e.channels)
+        for (const std::string& f : c.plots)
+          r.svgs.push_back(
+              {"regression " + e.engine + ": " + c.channel +
+                   (f.find("__difference") != std::string::npos ? " minus reference" : ""),
+               f});
+  }
+}
+
+/// The regression folder `loopbench check` writes: regression.json, regression.md, plots/ of the
+/// failing channels and (for a scenario checked) one run folder per engine.
+void ReadRegressionFolder(const fs::path& dir, Report& r) {
+  r.kind = "regression";
+  r.regressions.push_back(ReadRegressionFile(dir, "regression.json"));
+  const Regression& g = r.regressions.back();
+  const json j = ReadJsonFile(dir / "regression.json", "the regression verdicts");
+  r.title = "Regression: " + g.scenario;
+  r.loopbench_version = Str(j, "loopbench_version");
+  r.written = FileDateUtc(dir / "regression.json");
+  r.facts.push_back({"Scenario", g.scenario});
+  r.facts.push_back({"Compared",
+                     "every stored channel of each engine's run with the engine's "
+                     "stored reference, by the csv-compare tube (README "
+                     "\"Regression\")"});
+  for (const RegressionEngine& e : g.engines) {
+    r.facts.push_back({"Reference " + e.engine, e.reference});
+    for (const std::string& w : e.warnings) r.facts.push_back({"Warning " + e.engine, w});
+    r.engines.insert(e.engine);
+  }
+  AddRegressionVerdicts(g, r);
+  for (const RegressionEngine& e : g.engines) {
+    if (fs::exists(dir / e.engine / "summary.json"))
+      AddSummaryRow(dir / e.engine, e.engine, e.engine, r);
+    for (const RegressionChannel& c : e.channels)
+      for (const std::string& f : c.plots)
+        r.svgs.push_back({e.engine + ": " + c.channel +
+                              (f.find("__difference") != std::string::npos ? " minus reference"
+                                                                           : " against the "
+                                                                             "reference and its "
+                                                                             "tube"),
+                          f});
+  }
+  if (!r.rows.empty()) {
+    r.engines.clear();  // the run folders' engine descriptions are the fuller names
+    for (const Row& row : r.rows) AddEngine(dir / row.folder, r);
+  }
+  FillSummaryValues(dir, r);
+  r.mark_best = false;
+  r.table_title = "Metrics per engine";
+}
+
 // ---- Best values -------------------------------------------------------------------------
 
-/// best[i][c]: row i holds the best value of column c in its group: the smallest magnitude
-/// among the rows of the group whose status is "ok" and whose value is defined, when the group
-/// has at least two rows (ties are all best; a lone ok row among unstable ones is best).
+/// best[i][c]: row i holds the best value of column c in its group: among the rows of the group
+/// whose status is "ok" and whose value is defined, the smallest magnitude (column better =
+/// "smaller") or the largest value ("larger"; "none": no best), when the group has at least two
+/// rows (ties are all best; a lone ok row among unstable ones is best).
 std::vector<std::vector<bool>> BestCells(const Report& r) {
   std::vector<std::vector<bool>> best(r.rows.size(), std::vector<bool>(r.columns.size(), false));
   if (!r.mark_best) return best;
   for (size_t c = 0; c < r.columns.size(); ++c) {
+    const std::string& better = r.columns[c].better;
+    if (better == "none") continue;
+    // The quantity minimised: |v| for smaller-is-better, -v for larger-is-better.
+    auto cost = [&](size_t i) {
+      const double v = *r.rows[i].values[c];
+      return better == "larger" ? -v : std::fabs(v);
+    };
     std::map<std::string, std::vector<size_t>> groups;
     std::map<std::string, size_t> group_size;
     for (size_t i = 0; i < r.rows.size(); ++i) {
@@ -392,8 +614,8 @@ std::vector<std::vector<bool>> BestCells(const Report& r) {
     for (const auto& [g, idx] : groups) {
       if (group_size[g] < 2) continue;
       double m = INFINITY;
-      for (size_t i : idx) m = std::min(m, std::fabs(*r.rows[i].values[c]));
-      for (size_t i : idx) best[i][c] = std::fabs(*r.rows[i].values[c]) == m;
+      for (size_t i : idx) m = std::min(m, cost(i));
+      for (size_t i : idx) best[i][c] = cost(i) == m;
     }
   }
   return best;
@@ -513,9 +735,11 @@ std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& 
 const char kCss[] = R"(body{font-family:sans-serif;margin:2em;max-width:1200px;color:#222}
 table{border-collapse:collapse;margin:1em 0}th,td{border:1px solid #bbb;padding:3px 8px}
 td.num{text-align:right;font-variant-numeric:tabular-nums}td.best{background:#d9f2d9;font-weight:bold}
-tr.flag td{background:#fde2e2}td.status{font-style:italic}
+tr.flag td,tr.fail td{background:#fde2e2}td.status{font-style:italic}
+p.outcome{font-size:1.15em;font-weight:bold;padding:.4em .8em;border-left:6px solid}
+p.outcome.good{border-color:#2ca02c;background:#eef8ee}p.outcome.bad{border-color:#d62728;background:#fdeeee}
 figure{margin:1em 0}figure svg{width:100%;height:auto;max-width:960px;display:block;border:1px solid #eee}
-video{max-width:100%;display:block}dt{font-weight:bold}dd{margin:0 0 .4em 1.5em})";
+div.wide{overflow-x:auto}video{max-width:100%;display:block}dt{font-weight:bold}dd{margin:0 0 .4em 1.5em})";
 
 std::string StatusText(const Row& row) { return row.status.empty() ? "?" : row.status; }
 
@@ -526,6 +750,64 @@ std::string HeaderOf(const Column& c) {
 void Unique(std::vector<std::string>& v, const std::string& s) {
   if (std::find(v.begin(), v.end(), s) == v.end()) v.push_back(s);
 }
+
+/// The one-line outcome at the top of the page: runs ok / not ok (with the statuses), the parity,
+/// regression and study verdicts.
+std::string OutcomeLine(const Report& r) {
+  std::vector<std::string> parts;
+  if (!r.rows.empty()) {
+    size_t ok = 0;
+    std::map<std::string, int> not_ok;
+    for (const Row& row : r.rows) {
+      if (Flagged(row)) {
+        ++not_ok[row.status.rfind("error", 0) == 0 ? "error" : StatusText(row)];
+      } else {
+        ++ok;
+      }
+    }
+    std::string runs = std::to_string(ok) + " of " + std::to_string(r.rows.size()) + " runs ok";
+    if (ok < r.rows.size()) {
+      runs += ", " + std::to_string(r.rows.size() - ok) + " not ok (";
+      bool first = true;
+      for (const auto& [status, n] : not_ok) {
+        runs += (first ? "" : ", ") + status + " " + std::to_string(n);
+        first = false;
+      }
+      runs += ")";
+    }
+    parts.push_back(runs);
+  }
+  if (r.parity_passed) parts.push_back(*r.parity_passed ? "parity passed" : "parity FAILED");
+  if (!r.regressions.empty()) {
+    std::vector<std::string> failed;
+    size_t engines = 0;
+    for (const Regression& g : r.regressions)
+      for (const RegressionEngine& e : g.engines) {
+        ++engines;
+        if (!e.passed) failed.push_back(g.scenario + " " + e.engine);
+      }
+    if (failed.empty()) {
+      parts.push_back("regression passed (" + std::to_string(engines) + " engine check" +
+                      (engines == 1 ? "" : "s") + ")");
+    } else {
+      std::string f;
+      for (const std::string& x : failed) f += (f.empty() ? "" : ", ") + x;
+      parts.push_back("regression FAILED (" + f + ")");
+    }
+  }
+  if (r.study_passed)
+    parts.push_back(*r.study_passed ? "study verdicts passed" : "study verdicts FAILED");
+  std::string line = "verdicts: ";
+  for (size_t i = 0; i < parts.size(); ++i) line += (i ? "; " : "") + parts[i];
+  return parts.empty() ? line + "none" : line;
+}
+
+std::string TubeText(const RegressionChannel& c) {
+  return "tol " + Fmt(c.tolerance) + ": \u00b1" + Fmt(c.delta_x) + " s \u00d7 \u00b1" +
+         Fmt(c.delta_y) + (c.unit.empty() ? "" : " " + c.unit);
+}
+
+std::string OptFmt(const std::optional<double>& v) { return v ? Fmt(*v) : "n/a"; }
 
 std::string Html(const Report& r, const fs::path& folder, const fs::path& out_dir) {
   const auto best = BestCells(r);
@@ -538,6 +820,10 @@ std::string Html(const Report& r, const fs::path& folder, const fs::path& out_di
     << Esc(r.title) << "</title>\n<style>\n"
     << kCss << "\n</style>\n</head>\n<body>\n";
   o << "<h1>" << Esc(r.title) << "</h1>\n";
+  const std::string outcome = OutcomeLine(r);
+  const bool all_good =
+      outcome.find("not ok") == std::string::npos && outcome.find("FAILED") == std::string::npos;
+  o << "<p class=\"outcome " << (all_good ? "good" : "bad") << "\">" << Esc(outcome) << "</p>\n";
   if (!r.description.empty()) o << "<p class=\"description\">" << Esc(r.description) << "</p>\n";
   o << "<h2>What was compared and how</h2>\n<dl class=\"facts\">\n";
   o << "<dt>Folder kind</dt><dd>" << Esc(r.kind) << "</dd>\n";
@@ -553,32 +839,68 @@ std::string Html(const Report& r, const fs::path& folder, const fs::path& out_di
       o << "<tr><td>" << Esc(l) << "</td><td>" << Esc(h) << "</td></tr>\n";
     o << "</table>\n";
   }
-  o << "<h2>" << Esc(r.table_title) << "</h2>\n";
-  if (r.mark_best)
-    o << "<p>Best value per column within each condition (green, bold): the smallest magnitude "
-         "among the runs whose status is ok. Rows whose status is not ok (unstable, not "
-         "settled, diverged, not run, error) are shaded red and never best.</p>\n";
-  o << "<table class=\"metrics\">\n<thead><tr><th>"
-    << (r.kind == "study (sweep)" ? "Value" : "Condition") << "</th><th>"
-    << (r.kind == "study (sweep)"               ? "Case"
-        : r.kind == "parity" || r.kind == "run" ? "Run"
-                                                : "Controller")
-    << "</th><th>Status</th>";
-  for (const Column& c : r.columns) o << "<th>" << Esc(HeaderOf(c)) << "</th>";
-  o << "</tr></thead>\n<tbody>\n";
-  for (size_t i = 0; i < r.rows.size(); ++i) {
-    const Row& row = r.rows[i];
-    o << "<tr class=\"run" << (Flagged(row) ? " flag" : "") << "\"><td>" << Esc(row.group)
-      << "</td><td>" << Esc(row.label) << "</td><td class=\"status\">" << Esc(StatusText(row))
-      << "</td>";
-    for (size_t c = 0; c < r.columns.size(); ++c) {
-      const auto& v = row.values[c];
-      o << "<td class=\"num" << (best[i][c] ? " best" : "") << "\">"
-        << (v ? Fmt(*v) : std::string("n/a")) << "</td>";
+  if (!r.rows.empty()) {
+    o << "<h2>" << Esc(r.table_title) << "</h2>\n";
+    if (r.mark_best)
+      o << "<p>Best value per column within each condition (green, bold): "
+           "among the runs whose "
+           "status is ok, the smallest magnitude, or the largest value in a "
+           "column marked "
+           "\u2191 (larger is better); a column marked \u2013 has no best. "
+           "Rows whose status is "
+           "not ok (unstable, not settled, diverged, not run, error) are "
+           "shaded red and never "
+           "best.</p>\n";
+    o << "<div class=\"wide\"><table class=\"metrics\">\n<thead><tr><th>"
+      << (r.kind == "study (sweep)" ? "Value" : "Condition") << "</th><th>"
+      << (r.kind == "study (sweep)"                                         ? "Case"
+          : r.kind == "parity" || r.kind == "run" || r.kind == "regression" ? "Run"
+                                                                            : "Controller")
+      << "</th><th>Status</th>";
+    for (const Column& c : r.columns)
+      o << "<th>" << Esc(HeaderOf(c))
+        << (r.mark_best && c.better == "larger" ? " <span class=\"better\" title=\"larger is "
+                                                  "better\">\u2191</span>"
+            : r.mark_best && c.better == "none" ? " <span class=\"better\" title=\"no best "
+                                                  "value\">\u2013</span>"
+                                                : "")
+        << "</th>";
+    o << "</tr></thead>\n<tbody>\n";
+    for (size_t i = 0; i < r.rows.size(); ++i) {
+      const Row& row = r.rows[i];
+      o << "<tr class=\"run" << (Flagged(row) ? " flag" : "") << "\"><td>" << Esc(row.group)
+        << "</td><td>" << Esc(row.label) << "</td><td class=\"status\">" << Esc(StatusText(row))
+        << "</td>";
+      for (size_t c = 0; c < r.columns.size(); ++c) {
+        const auto& v = row.values[c];
+        o << "<td class=\"num" << (best[i][c] ? " best" : "") << "\">"
+          << (v ? Fmt(*v) : std::string("n/a")) << "</td>";
+      }
+      o << "</tr>\n";
     }
-    o << "</tr>\n";
+    o << "</tbody>\n</table></div>\n";
   }
-  o << "</tbody>\n</table>\n";
+  for (const Regression& g : r.regressions) {
+    o << "<h2>Regression: " << Esc(g.scenario) << " against its stored references</h2>\n<p>"
+      << Esc(g.file) << ": " << (g.passed ? "every channel inside its tube" : "FAILED")
+      << ".</p>\n<table "
+         "class=\"regression\">\n<thead><tr><th>Engine</th><th>Channel</th>"
+         "<th>Verdict</th><th>Tube</th><th>Max excursion</th><th>at t "
+         "(s)</th><th>Max "
+         "|diff|</th><th>at t (s)</th></tr></thead>\n<tbody>\n";
+    for (const RegressionEngine& e : g.engines)
+      for (const RegressionChannel& c : e.channels) {
+        const std::string u = c.unit.empty() ? "" : " " + c.unit;
+        o << "<tr class=\"channel " << (c.passed ? "pass" : "fail") << "\"><td>" << Esc(e.engine)
+          << "</td><td>" << Esc(c.channel) << "</td><td class=\"status\">"
+          << (c.passed ? "pass" : "FAIL") << "</td><td>" << Esc(TubeText(c))
+          << "</td><td class=\"num\">" << Esc(OptFmt(c.max_excursion) + u)
+          << "</td><td class=\"num\">" << OptFmt(c.at_time) << "</td><td class=\"num\">"
+          << Esc(OptFmt(c.max_abs_difference) + u) << "</td><td class=\"num\">"
+          << OptFmt(c.difference_at) << "</td></tr>\n";
+      }
+    o << "</tbody>\n</table>\n";
+  }
   if (!r.verdicts.empty()) {
     o << "<h2>Verdicts</h2>\n<ul class=\"verdicts\">\n";
     for (const std::string& v : r.verdicts) o << "<li>" << Esc(v) << "</li>\n";
@@ -625,6 +947,7 @@ std::string Markdown(const Report& r, const fs::path& folder, const fs::path& ou
   };
   std::ostringstream o;
   o << "# " << r.title << "\n\n";
+  o << "**" << OutcomeLine(r) << "**\n\n";
   if (!r.description.empty()) o << r.description << "\n\n";
   o << "## What was compared and how\n\n- Folder kind: " << r.kind << "\n";
   for (const auto& [k, v] : r.facts) o << "- " << k << ": " << v << "\n";
@@ -635,27 +958,53 @@ std::string Markdown(const Report& r, const fs::path& folder, const fs::path& ou
     for (const auto& [l, h] : r.controllers) o << "| " << MdEsc(l) << " | " << MdEsc(h) << " |\n";
     o << "\n";
   }
-  o << "## " << r.table_title << "\n\n";
-  if (r.mark_best)
-    o << "**Bold**: the best value of its column within its condition (smallest magnitude among "
-         "the runs whose status is ok).\n\n";
-  o << "| Condition | Run | Status |";
-  for (const Column& c : r.columns) o << ' ' << MdEsc(HeaderOf(c)) << " |";
-  o << "\n|---|---|---|";
-  for (size_t c = 0; c < r.columns.size(); ++c) o << "---:|";
-  o << "\n";
-  for (size_t i = 0; i < r.rows.size(); ++i) {
-    const Row& row = r.rows[i];
-    o << "| " << MdEsc(row.group) << " | " << MdEsc(row.label) << " | "
-      << (Flagged(row) ? "*" + MdEsc(StatusText(row)) + "*" : "ok") << " |";
-    for (size_t c = 0; c < r.columns.size(); ++c) {
-      const auto& v = row.values[c];
-      const std::string t = v ? Fmt(*v) : "n/a";
-      o << ' ' << (best[i][c] ? "**" + t + "**" : t) << " |";
+  if (!r.rows.empty()) {
+    o << "## " << r.table_title << "\n\n";
+    if (r.mark_best)
+      o << "**Bold**: the best value of its column within its condition among "
+           "the runs whose "
+           "status is ok: the smallest magnitude, or the largest value in a "
+           "column marked \u2191 "
+           "(larger is better); a column marked \u2013 has no best.\n\n";
+    o << "| Condition | Run | Status |";
+    for (const Column& c : r.columns)
+      o << ' ' << MdEsc(HeaderOf(c))
+        << (r.mark_best && c.better == "larger" ? " \u2191"
+            : r.mark_best && c.better == "none" ? " \u2013"
+                                                : "")
+        << " |";
+    o << "\n|---|---|---|";
+    for (size_t c = 0; c < r.columns.size(); ++c) o << "---:|";
+    o << "\n";
+    for (size_t i = 0; i < r.rows.size(); ++i) {
+      const Row& row = r.rows[i];
+      o << "| " << MdEsc(row.group) << " | " << MdEsc(row.label) << " | "
+        << (Flagged(row) ? "*" + MdEsc(StatusText(row)) + "*" : "ok") << " |";
+      for (size_t c = 0; c < r.columns.size(); ++c) {
+        const auto& v = row.values[c];
+        const std::string t = v ? Fmt(*v) : "n/a";
+        o << ' ' << (best[i][c] ? "**" + t + "**" : t) << " |";
+      }
+      o << "\n";
     }
     o << "\n";
   }
-  o << "\n";
+  for (const Regression& g : r.regressions) {
+    o << "## Regression: " << g.scenario << " against its stored references\n\n"
+      << g.file << ": " << (g.passed ? "every channel inside its tube" : "FAILED")
+      << ".\n\n| Engine | Channel | Verdict | Tube | Max excursion | at t (s) "
+         "| Max \\|diff\\| "
+         "| at t (s) |\n|---|---|---|---|---:|---:|---:|---:|\n";
+    for (const RegressionEngine& e : g.engines)
+      for (const RegressionChannel& c : e.channels) {
+        const std::string u = c.unit.empty() ? "" : " " + c.unit;
+        o << "| " << e.engine << " | `" << c.channel << "` | " << (c.passed ? "pass" : "**FAIL**")
+          << " | " << TubeText(c) << " | " << OptFmt(c.max_excursion) + u << " | "
+          << OptFmt(c.at_time) << " | " << OptFmt(c.max_abs_difference) + u << " | "
+          << OptFmt(c.difference_at) << " |\n";
+      }
+    o << "\n";
+  }
   if (!r.verdicts.empty()) {
     o << "## Verdicts\n\n";
     for (const std::string& v : r.verdicts) o << "- " << v << "\n";
@@ -703,12 +1052,17 @@ int ReportCommand(const ReportArgs& args) {
     ReadParity(folder, r);
   } else if (fs::exists(folder / "summary.json") || fs::exists(folder / "signals.csv")) {
     ReadRun(folder, r);
+  } else if (fs::exists(folder / "regression.json")) {
+    ReadRegressionFolder(folder, r);
   } else {
     throw ConfigError(args.folder +
                       ": not a folder loopbench report knows (none of study.json, "
-                      "parity.json, summary.json in it); it takes " +
+                      "parity.json, summary.json, regression.json in it); it takes " +
                       kKinds);
   }
+  // A regression verdict of the folder itself (a run folder checked into itself) or of a folder
+  // below it: README "Reports".
+  if (r.kind != "regression") ReadRegressions(folder, r);
   const fs::path out_dir = args.out_dir.empty() ? folder : fs::path(args.out_dir);
   std::error_code ec;
   fs::create_directories(out_dir, ec);
