@@ -19,6 +19,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "bench/app/commands.h"
@@ -206,6 +207,25 @@ std::vector<fs::path> Sorted(const fs::path& dir, const std::string& ext) {
   return out;
 }
 
+/// A study's plots `<condition>__<role>_<element>_<quantity>` in the order a reader looks at
+/// them: per condition the responses first (y, x, then r), the commands (u), disturbances (w),
+/// controller internals (c) last; anything else after them, by name.
+std::vector<fs::path> ResponsesFirst(std::vector<fs::path> plots) {
+  const auto key = [](const fs::path& p) {
+    const std::string stem = p.stem().string();
+    const size_t sep = stem.find("__");
+    const std::string condition = sep == std::string::npos ? "" : stem.substr(0, sep);
+    const std::string channel = sep == std::string::npos ? stem : stem.substr(sep + 2);
+    static const std::string kRoles = "yxruwc";
+    size_t rank = kRoles.size();
+    if (channel.size() > 1 && channel[1] == '_') rank = std::min(kRoles.find(channel[0]), rank);
+    return std::make_tuple(condition, rank, stem);
+  };
+  std::stable_sort(plots.begin(), plots.end(),
+                   [&](const fs::path& a, const fs::path& b) { return key(a) < key(b); });
+  return plots;
+}
+
 /// The engine description of a run folder's summary.json, if any.
 void AddEngine(const fs::path& run_dir, Report& r) {
   std::ifstream in(run_dir / "summary.json");
@@ -324,7 +344,7 @@ void ReadStudy(const fs::path& dir, Report& r) {
                                     : "Metrics per condition and controller";
   if (!Str(j, "verdicts").empty()) r.verdicts.push_back("study: " + Str(j, "verdicts"));
   if (j.contains("passed") && j["passed"].is_boolean()) r.study_passed = j["passed"].get<bool>();
-  for (const fs::path& p : Sorted(dir / "plots", ".svg"))
+  for (const fs::path& p : ResponsesFirst(Sorted(dir / "plots", ".svg")))
     r.svgs.push_back({p.stem().string(), "plots/" + p.filename().string()});
   for (const fs::path& p : Sorted(dir / "videos", ".mp4"))
     r.videos.push_back({p.stem().string(), "videos/" + p.filename().string()});
