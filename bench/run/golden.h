@@ -16,10 +16,12 @@
 namespace lb {
 
 /// At most this many rows per channel in a stored reference: every k-th recorded row is kept,
-/// k = ceil(rows / kMaxReferenceRows), and the last row always. With the tight tube's
-/// half-width of 0.002 x the time range (= 4 x the row spacing at this many rows) the tube
-/// still follows the shape of the trajectory.
-inline constexpr std::size_t kMaxReferenceRows = 2000;
+/// k = ceil(rows / kMaxReferenceRows), and the last row always. Chosen for the repository's
+/// size (bench/references/README.md: every shipped scenario on every engine, all channels, in
+/// about 10 MB): the tight tube's half-width of 0.002 x the time range is then 0.6 x the row
+/// spacing, so the tube still follows the stored points; a feature shorter than k recording
+/// periods falls between stored rows and is compared by neither side.
+inline constexpr std::size_t kMaxReferenceRows = 300;
 
 /// The sidecar `<engine>.json` of a stored reference.
 struct ReferenceInfo {

@@ -135,19 +135,19 @@ TEST_CASE("bless writes the reference pair and check passes on the same behaviou
 TEST_CASE("bless decimates to at most kMaxReferenceRows rows and keeps the last one",
           "[regression]") {
   const GoldenCase c = MakeCase("decimation");
-  // 10 s at a 2 ms recording period: 5001 rows, every 3rd kept (k = ceil(5001/2000)) + the last.
+  // 10 s at a 2 ms recording period: 5001 rows, every 17th kept (k = ceil(5001/300)) + the last.
   const CliResult b = Bless(c, {"--set", "duration=10"});
   INFO(b.output);
   REQUIRE(b.code == 0);
   const json j = ReadJson(c.sidecar());
   CHECK(j.at("recorded_rows") == 5001);
-  CHECK(j.at("decimation") == 3);
+  CHECK(j.at("decimation") == 17);
   const Csv csv = ReadSignals(c.csv());
-  CHECK(csv.time.size() == 1668);  // rows 0, 3, ..., 4998 (1667) and row 5000
+  CHECK(csv.time.size() == 296);  // rows 0, 17, ..., 4998 (295) and row 5000
   CHECK(j.at("stored_rows") == csv.time.size());
   CHECK(csv.time.size() <= kMaxReferenceRows);
   CHECK(csv.time.back() == Approx(10.0).margin(1e-12));
-  CHECK(csv.time[1] == Approx(0.006).margin(1e-12));
+  CHECK(csv.time[1] == Approx(0.034).margin(1e-12));
   // The full-rate run stays inside the tube of its own decimated trajectory.
   const CliResult k = Check(c, {"--set", "duration=10"});
   INFO(k.output);
