@@ -83,20 +83,23 @@ void RefuseOutAroundFolder(const GoldenArgs& args, const std::string& scenario) 
   }
 }
 
-/// The tube size: --tolerance, else the scenario's [report] regression_tolerance.
-double ToleranceOf(const GoldenArgs& args, const Scenario& s) {
-  if (!args.tolerance_given) return s.report.regression_tolerance;
+/// The tube size: --tolerance for every channel, else the scenario's [report]
+/// regression_tolerance and its regression_channel_tolerance exceptions.
+RegressionTolerance ToleranceOf(const GoldenArgs& args, const Scenario& s) {
+  if (!args.tolerance_given) {
+    return {s.report.regression_tolerance, s.report.regression_channel_tolerance};
+  }
   if (!(args.tolerance > 0 && std::isfinite(args.tolerance))) {
     throw ConfigError(fmt::format("--tolerance {}: expected a finite relative tube size > 0 "
                                   "(e.g. 0.002 same build, 0.05 against a hardware log)",
                                   args.tolerance));
   }
-  return args.tolerance;
+  return {args.tolerance, {}};
 }
 
 /// Prints one engine's outcome and judges it.
-void Judge(const EngineRegression& r, const std::string& scenario, double tolerance,
-           Verdicts* verdicts) {
+void Judge(const EngineRegression& r, const std::string& scenario,
+           const RegressionTolerance& tolerance, Verdicts* verdicts) {
   int outside = 0;
   std::vector<std::string> failed;
   for (const ChannelRegression& c : r.channels) {
@@ -105,12 +108,12 @@ void Judge(const EngineRegression& r, const std::string& scenario, double tolera
     failed.push_back(fmt::format("{} at t = {} s by {:.3g} {}", c.channel, Describe(c.at_time),
                                  c.max_excursion, c.unit));
   }
-  fmt::print("  {}: {} ({}/{} channels in the {:g} tube)\n", r.engine, r.passed ? "pass" : "FAIL",
-             r.channels.size() - outside, r.channels.size(), tolerance);
+  fmt::print("  {}: {} ({}/{} channels in the {} tube)\n", r.engine, r.passed ? "pass" : "FAIL",
+             r.channels.size() - outside, r.channels.size(), tolerance.Describe());
   for (const std::string& w : r.warnings) fmt::print("    warning: {}\n", w);
   for (const std::string& f : failed) fmt::print("    outside: {}\n", f);
-  std::string why = fmt::format("{} of {} channels outside the {:g} tube: {}", outside,
-                                r.channels.size(), tolerance, fmt::join(failed, "; "));
+  std::string why = fmt::format("{} of {} channels outside the {} tube: {}", outside,
+                                r.channels.size(), tolerance.Describe(), fmt::join(failed, "; "));
   if (r.diverged) why = fmt::format("the run diverged at t = {:g} s; ", r.diverged_at) + why;
   verdicts->Judge(r.passed, fmt::format("{}/regression {}", scenario, r.engine), why);
 }
@@ -155,7 +158,7 @@ int CheckAgainst(const GoldenArgs& args) {
   const ExternalReference ext = ReadExternalReference(options);
   CheckTarget target = ReadTarget(args);
   const Scenario s = LoadForTrajectory(target.toml_path, args.overrides);
-  const double tolerance = ToleranceOf(args, s);
+  const RegressionTolerance tolerance = ToleranceOf(args, s);
   const std::vector<std::string> engines =
       target.is_run_folder ? std::vector<std::string>{s.physics.engine}
                            : EnginesFor(s, args.engine);
@@ -178,8 +181,11 @@ int CheckAgainst(const GoldenArgs& args) {
       *run = RunScenario(s, e);
       WriteRunFolder(s, Evaluate(s, *run), out + "/" + e);
     }
-    auto cmp = std::make_unique<ExternalComparison>(CompareWithExternal(ext, *run, tolerance));
-    Judge(cmp->regression, s.name, tolerance, &verdicts);
+    // One tube for every mapped channel: the per-channel exceptions describe the stored
+    // references' channels, not an external file's.
+    auto cmp =
+        std::make_unique<ExternalComparison>(CompareWithExternal(ext, *run, tolerance.overall));
+    Judge(cmp->regression, s.name, RegressionTolerance{tolerance.overall, {}}, &verdicts);
     results.push_back(cmp->regression);
     comparisons.push_back(std::move(cmp));
     runs.push_back(std::move(run));
@@ -262,7 +268,7 @@ int CheckCommand(const GoldenArgs& args) {
   for (const std::string& e : engines) {
     refs.push_back(std::make_unique<StoredReference>(ReadReference(dir, s.name, e)));
   }
-  const double tolerance = ToleranceOf(args, s);
+  const RegressionTolerance tolerance = ToleranceOf(args, s);
   if (is_run_folder) RefuseOutAroundFolder(args, s.name);
   StagedOutput stage(args.out_dir + "/" + s.name);
   const std::string out = stage.dir().string();

@@ -16,6 +16,7 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <fnmatch.h>
 #include <unistd.h>
 
 #include "bench/core/error.h"
@@ -332,8 +333,28 @@ std::vector<ChannelChange> WriteReference(const std::string& dir, const Scenario
   return changes;
 }
 
+std::pair<double, int> RegressionTolerance::For(const std::string& channel) const {
+  for (std::size_t i = 0; i < rules.size(); ++i) {
+    for (const std::string& pattern : rules[i].channels) {
+      if (fnmatch(pattern.c_str(), channel.c_str(), 0) == 0) {
+        return {rules[i].tolerance, static_cast<int>(i)};
+      }
+    }
+  }
+  return {overall, -1};
+}
+
+std::string RegressionTolerance::Describe() const {
+  std::string out = fmt::format("{:g}", overall);
+  for (const RegressionChannelTolerance& r : rules) {
+    out += fmt::format("; {}: {:g}", fmt::join(r.channels, ", "), r.tolerance);
+  }
+  return out;
+}
+
 EngineRegression CompareWithStored(const StoredReference& ref, const RunResult& run,
-                                   const std::string& scenario_hash, double tolerance) {
+                                   const std::string& scenario_hash,
+                                   const RegressionTolerance& tolerance) {
   EngineRegression er;
   er.engine = run.engine;
   er.reference = ref.info;
@@ -381,9 +402,23 @@ EngineRegression CompareWithStored(const StoredReference& ref, const RunResult& 
         "the bless of {}); compared anyway",
         scenario_hash, ref.info.scenario_hash, ref.info.date));
   }
-  if (tolerance != ref.info.tolerance) {
+  for (const RegressionChannelTolerance& rule : tolerance.rules) {
+    for (const std::string& pattern : rule.channels) {
+      bool any = false;
+      for (const Channel& c : rr.channels) {
+        any = any || fnmatch(pattern.c_str(), c.name.c_str(), 0) == 0;
+      }
+      if (!any) {
+        throw ConfigError(fmt::format(
+            "[report] regression_channel_tolerance: the pattern \"{}\" matches none of the "
+            "channels of {} (a name or a glob with '*', e.g. \"u/*\" or \"y/*/rate\")",
+            pattern, ref.csv_path));
+      }
+    }
+  }
+  if (tolerance.overall != ref.info.tolerance) {
     er.warnings.push_back(fmt::format("tolerance {:g} differs from the {:g} recorded at the bless",
-                                      tolerance, ref.info.tolerance));
+                                      tolerance.overall, ref.info.tolerance));
   }
   // The run's rows at the stored rows' times (the recording grid is the scenario's, so they
   // exist): a decimated reference has no information between its rows, and a narrow feature
@@ -415,14 +450,16 @@ EngineRegression CompareWithStored(const StoredReference& ref, const RunResult& 
     throw ConfigError(fmt::format("{}: the {} run has no row in the reference's time range",
                                   ref.csv_path, run.engine));
   }
-  TubeOptions o;
-  o.tolerance = tolerance;
   for (std::size_t c = 0; c < rr.channels.size(); ++c) {
     const int ti = sampled.Find(rr.channels[c].name);
     ChannelRegression cr;
     cr.channel = rr.channels[c].name;
     cr.unit = test.channels[ti].unit;
-    cr.tolerance = tolerance;
+    const auto [channel_tolerance, rule] = tolerance.For(cr.channel);
+    cr.tolerance = channel_tolerance;
+    if (rule >= 0) cr.tolerance_reason = tolerance.rules[rule].reason;
+    TubeOptions o;
+    o.tolerance = channel_tolerance;
     const TubeResult r =
         CompareTube(rr.time, rr.columns[c], sampled.time, sampled.columns[ti], o);
     cr.passed = r.passed && !run.diverged;
@@ -496,6 +533,7 @@ std::vector<std::string> WriteRegression(const std::vector<EngineRegression>& re
     md += "| channel | unit | tolerance | max excursion | at time (s) | max \\|diff\\| | at (s) "
           "| passed |\n|---|---|---|---|---|---|---|---|\n";
     nlohmann::ordered_json channels = nlohmann::ordered_json::object();
+    std::vector<std::string> reasons;  // of the per-channel tolerances used, in order
     for (const ChannelRegression& c : er.channels) {
       nlohmann::ordered_json cj = {{"unit", c.unit},
                                    {"tolerance", c.tolerance},
@@ -506,6 +544,12 @@ std::vector<std::string> WriteRegression(const std::vector<EngineRegression>& re
                                    {"delta_x", c.delta_x},
                                    {"delta_y", c.delta_y},
                                    {"passed", c.passed}};
+      if (!c.tolerance_reason.empty()) {
+        cj["tolerance_reason"] = c.tolerance_reason;
+        if (std::find(reasons.begin(), reasons.end(), c.tolerance_reason) == reasons.end()) {
+          reasons.push_back(c.tolerance_reason);
+        }
+      }
       md += fmt::format("| `{}` | {} | {:g} | {:.3g} | {} | {:.3g} | {} | {} |\n", c.channel,
                         c.unit, c.tolerance, c.max_excursion, Number(c.at_time),
                         c.max_abs_difference, Number(c.max_difference_at),
@@ -561,6 +605,7 @@ std::vector<std::string> WriteRegression(const std::vector<EngineRegression>& re
       channels[c.channel] = std::move(cj);
     }
     md += "\n";
+    for (const std::string& r : reasons) md += "Wider tube, the scenario's reason: " + r + "\n\n";
     for (const ChannelRegression& c : er.channels) {
       if (!c.passed && channels[c.channel].contains("plot")) {
         const std::string png = channels[c.channel]["plot"].get<std::string>();

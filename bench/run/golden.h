@@ -100,6 +100,7 @@ struct ChannelRegression {
   std::string channel;
   std::string unit;
   double tolerance = 0;      ///< Relative tube half-size used (-).
+  std::string tolerance_reason;  ///< The channel rule's reason, when a rule gave `tolerance`.
   double max_excursion = 0;  ///< Largest distance of the run outside the tube (unit); 0 inside.
   double at_time = 0;        ///< s, where (NaN if inside everywhere).
   double max_abs_difference = 0;  ///< max |run - reference| (unit), reference interpolated.
@@ -126,16 +127,31 @@ struct EngineRegression {
   std::string external_markdown;  ///< The same for regression.md (one paragraph).
 };
 
-/// Compares every channel of `ref` with `run` by the csv-compare tube (tolerance
-/// `tolerance`), the run taken at the reference's row times (its own rows there: the stored
+/// The regression tube size of each channel: `overall` (the scenario's
+/// [report] regression_tolerance, or check --tolerance) unless one of `rules` names the channel
+/// (the first rule whose pattern matches, fnmatch-style '*').
+struct RegressionTolerance {
+  double overall = 0.002;
+  std::vector<RegressionChannelTolerance> rules;
+  /// The tolerance of `channel`, and the index of the rule that gave it (-1: overall).
+  std::pair<double, int> For(const std::string& channel) const;
+  /// "0.002" or "0.002; u/*, y/*/rate: 0.5" for messages.
+  std::string Describe() const;
+};
+
+/// Compares every channel of `ref` with `run` by the csv-compare tube (tolerance per channel
+/// from `tolerance`), the run taken at the reference's row times (its own rows there: the stored
 /// rows are every k-th of the same recording grid; a grid without them is bad input). Between
 /// stored rows nothing is compared. Details: by the csv-compare tube (tolerance
 /// `tolerance`, bench/report/tube.h). Throws ConfigError (bad input, exit 2) naming the
 /// reference file when a reference channel is not recorded by the run, a recorded channel is
 /// missing from the reference, or the time ranges differ (a run that diverged is a failure,
-/// not a range error). A scenario hash or tolerance that differs from the bless is a warning.
+/// not a range error), and when a pattern of `tolerance.rules` matches no stored channel (a
+/// typo would otherwise leave the channel it meant on the tight tube unnoticed). A scenario
+/// hash or overall tolerance that differs from the bless is a warning.
 EngineRegression CompareWithStored(const StoredReference& ref, const RunResult& run,
-                                   const std::string& scenario_hash, double tolerance);
+                                   const std::string& scenario_hash,
+                                   const RegressionTolerance& tolerance);
 
 /// Writes regression.json and regression.md into `dir`, and per failing channel a plot
 /// (`plots/<engine>__<channel>.png|svg`: the reference, its tube and the run; and

@@ -89,6 +89,24 @@ struct CheckSpec {
   }
 };
 
+/// [[report.regression_channel_tolerance]]: a wider (or tighter) regression tube for some
+/// channels of a scenario, e.g. the commands of a loop on a coarse encoder, with the reason.
+struct RegressionChannelTolerance {
+  /// Channel names or glob patterns ('*' matches any run of characters, '/' included), e.g.
+  /// "u/*" or "y/*/rate".
+  std::vector<std::string> channels;
+  double tolerance = 0.002;  ///< Relative tube half-size for those channels (-).
+  std::string reason;        ///< Why this tube (shown in regression.md).
+  template <class A>
+  void Serialize(A* a) {
+    a->Visit("channels", &channels, "-",
+             "channel names or glob patterns ('*' = any characters) this tolerance applies to");
+    a->Visit("tolerance", &tolerance, "-", "relative tube half-size for these channels",
+             Positive());
+    a->Visit("reason", &reason, "-", "why these channels need this tube");
+  }
+};
+
 /// [report]: metric options, pairs, checks and the parity tolerance.
 struct ReportSection {
   std::vector<TrackingSpec> tracking;  ///< empty = one per reference with a matching output.
@@ -101,6 +119,8 @@ struct ReportSection {
   /// Relative tube half-size (dimensionless) of `loopbench check` against the stored reference
   /// of the same engine (README "Regression"): 0.002, csv-compare's tight tier.
   double regression_tolerance = 0.002;
+  /// Per-channel exceptions to regression_tolerance; the first entry that matches wins.
+  std::vector<RegressionChannelTolerance> regression_channel_tolerance;
   std::vector<CheckSpec> checks;
   template <class A>
   void Serialize(A* a) {
@@ -121,6 +141,8 @@ struct ReportSection {
              "relative tolerance of the tube of `loopbench check` against the stored reference "
              "(README: Regression)",
              Positive());
+    a->Visit("regression_channel_tolerance", &regression_channel_tolerance, "-",
+             "per-channel exceptions to regression_tolerance (first match wins)");
     a->Visit("checks", &checks, "-", "limits on metrics; a failed check exits 1");
   }
 };
