@@ -63,8 +63,8 @@ std::vector<std::string> ControllerOverrides(const Study& study, size_t k,
 }
 
 /// Every grid point x controller as a scenario (the point's base file with its case's `set`,
-/// the controller's `set`, the `--set` overrides and the point's axis values), each with the study's step in
-/// the step layout. Throws ConfigError naming the condition.
+/// the controller's `set`, the `--set` overrides and the point's axis values), each with the
+/// study's step in the step layout. Throws ConfigError naming the condition.
 std::vector<std::vector<Scenario>> LoadGrid(const Study& study,
                                             const std::vector<Condition>& points,
                                             const std::vector<std::string>& overrides) {
@@ -100,11 +100,10 @@ std::vector<std::vector<Scenario>> LoadGrid(const Study& study,
         }
         shown.insert(shown.end(), case_set.begin(), case_set.end());
         shown.insert(shown.end(), p.overrides.begin(), p.overrides.end());
-        throw ConfigError(fmt::format("{}: {} {}{}: {}", where,
-                                      p.overrides.empty() ? "case" : "axes: condition", p.id,
-                                      shown.empty() ? std::string()
-                                                    : " (" + fmt::format("{}", fmt::join(shown, ", ")) + ")",
-                                      e.what()));
+        throw ConfigError(fmt::format(
+            "{}: {} {}{}: {}", where, p.overrides.empty() ? "case" : "axes: condition", p.id,
+            shown.empty() ? std::string() : " (" + fmt::format("{}", fmt::join(shown, ", ")) + ")",
+            e.what()));
       }
       if (study.layout == "step") CheckStep(study, out[c].back(), "condition " + p.id);
     }
@@ -122,10 +121,9 @@ std::string TableUnit(const Study& study, const Scenario& s) {
     recorded.insert(ch.name);
     if (unit.empty() && ch.name == study.output) unit = ch.unit;
   }
-  for (const auto& [key, name] :
-       {std::pair<const char*, std::string>{"reference", study.reference},
-        {"output", study.output},
-        {"measurement", study.measurement}}) {
+  for (const auto& [key, name] : {std::pair<const char*, std::string>{"reference", study.reference},
+                                  {"output", study.output},
+                                  {"measurement", study.measurement}}) {
     if (!recorded.count(name)) {
       throw ConfigError(
           fmt::format("{}: {} = '{}' is not recorded by {} (record.channels); "
@@ -163,6 +161,20 @@ std::string RunOneMetrics(const Study& study, const std::string& dir, StudyRun* 
   job->units = sum.units;
   std::string line = ReadStudyMetrics(study, sum, job->result, 3, job);
   job->metrics.status = job->result.diverged ? "diverged" : "ok";
+  // A finite run whose settling time (one of the study's metrics) is undefined never entered
+  // and stayed in its band: its overshoot, rise and final values describe a response that is
+  // still moving, so the row is "not settled", shaded and never a best value in a report.
+  for (size_t i = 0; i < study.metrics.size() && !job->result.diverged; ++i) {
+    const std::string& name = study.metrics[i];
+    const bool settling =
+        name.size() >= 13 && name.compare(name.size() - 13, 13, "settling_time") == 0;
+    const bool missing =
+        std::find(job->missing.begin(), job->missing.end(), name) != job->missing.end();
+    if (settling && !missing && i < job->metric_values.size() &&
+        std::isnan(job->metric_values[i])) {
+      job->metrics.status = "not settled";
+    }
+  }
   job->metrics.classification = job->metrics.status;
   return line;
 }
@@ -247,8 +259,7 @@ std::vector<StudyRow> RowsOf(const Study& study, const std::vector<Condition>& p
           row.metrics = StudyMetrics{};
           row.metrics.status = "error";
           row.metrics.classification = "error: " + jobs[j].error;
-          row.metric_values.assign(study.metrics.size(),
-                                   std::numeric_limits<double>::quiet_NaN());
+          row.metric_values.assign(study.metrics.size(), std::numeric_limits<double>::quiet_NaN());
           row.metric_units.assign(study.metrics.size(), "");
         }
       } else {
@@ -289,8 +300,7 @@ StudyResult RunStudy(const StudyOptions& opt) {
     std::vector<std::string> ov;
     if (study.scenario.empty() && !study.cases.empty()) ov = study.cases.front().set;
     ov.insert(ov.end(), study.controllers[k].set.begin(), study.controllers[k].set.end());
-    ov.insert(ov.end(), study.controllers[k].tune_set.begin(),
-              study.controllers[k].tune_set.end());
+    ov.insert(ov.end(), study.controllers[k].tune_set.begin(), study.controllers[k].tune_set.end());
     ov.insert(ov.end(), opt.overrides.begin(), opt.overrides.end());
     return ov;
   };
@@ -320,14 +330,13 @@ StudyResult RunStudy(const StudyOptions& opt) {
       tuner->check_on_scenario(c.options, bases[k]);
     } catch (const ConfigError& e) {
       const std::string key = fmt::format("controllers[{}].options", k);
-      throw ConfigError(fmt::format("{}: {} (controller '{}'): {}", study.Where(key), key,
-                                    c.label, e.what()));
+      throw ConfigError(
+          fmt::format("{}: {} (controller '{}'): {}", study.Where(key), key, c.label, e.what()));
     }
   }
   const Scenario& base = bases.front();
   const std::vector<Condition> points = GridOf(study);
-  const std::vector<std::vector<Scenario>> point_scenarios =
-      LoadGrid(study, points, opt.overrides);
+  const std::vector<std::vector<Scenario>> point_scenarios = LoadGrid(study, points, opt.overrides);
   // Built beside OUT/<name>/ and swapped in when complete: no table, plot or run folder of an
   // earlier study survives, and an interrupted study leaves the previous one.
   StagedOutput stage(opt.out_dir + "/" + study.name);
@@ -397,9 +406,9 @@ StudyResult RunStudy(const StudyOptions& opt) {
       jobs.push_back(std::move(run));
     }
   }
-  const std::string unit =
-      study.layout == "step" ? TableUnit(study, jobs.empty() ? base : jobs.front().scenario)
-                             : std::string();
+  const std::string unit = study.layout == "step"
+                               ? TableUnit(study, jobs.empty() ? base : jobs.front().scenario)
+                               : std::string();
   if (study.layout == "metrics") {
     CheckPlotChannels(study, jobs);
     CheckStudyPairs(study, points, jobs, job_of);
@@ -474,15 +483,14 @@ StudyResult RunStudy(const StudyOptions& opt) {
         if (!r.error.empty()) continue;
         any_ran = true;
         keys.insert(r.summary_keys.begin(), r.summary_keys.end());
-        found |= std::find(r.missing.begin(), r.missing.end(), study.metrics[i]) ==
-                 r.missing.end();
+        found |= std::find(r.missing.begin(), r.missing.end(), study.metrics[i]) == r.missing.end();
       }
       if (!any_ran) continue;
-      verdicts.Judge(found, fmt::format("{}/metrics[{}]", study.name, i),
-                     fmt::format("metrics[{}] = '{}' is in no run's summary.json ({}); the runs' "
-                                 "metrics: {}",
-                                 i, study.metrics[i], study.Where("metrics"),
-                                 fmt::join(keys, ", ")));
+      verdicts.Judge(
+          found, fmt::format("{}/metrics[{}]", study.name, i),
+          fmt::format("metrics[{}] = '{}' is in no run's summary.json ({}); the runs' "
+                      "metrics: {}",
+                      i, study.metrics[i], study.Where("metrics"), fmt::join(keys, ", ")));
     }
     out.table_md = StudyMetricsTableMd(study, points, out.rows, tuned);
     WriteFileAtomically(dir + "/table.md", out.table_md);
@@ -530,15 +538,24 @@ StudyResult RunStudy(const StudyOptions& opt) {
     }
     fmt::print("-> {}/\n", out.dir);
     if (study.layout == "step") {
-      fmt::print("results: {} of {} runs unstable, {} not settled (results of the comparison, "
-                 "not failed verdicts)\n",
-                 unstable, jobs.size(), not_settled);
+      fmt::print(
+          "results: {} of {} runs unstable, {} not settled (results of the comparison, "
+          "not failed verdicts)\n",
+          unstable, jobs.size(), not_settled);
     } else {
       size_t diverged = 0;
       for (const StudyRun& r : jobs) diverged += r.error.empty() && r.result.diverged;
-      fmt::print("results: {} of {} runs diverged (their metrics are of the finite part; a "
-                 "result of the comparison, not a failed verdict)\n",
-                 diverged, jobs.size());
+      if (not_settled > 0) {
+        fmt::print(
+            "results: {} of {} runs not settled (a settling time among the metrics is "
+            "undefined: still moving at the end; a result of the comparison, not a failed "
+            "verdict)\n",
+            not_settled, jobs.size());
+      }
+      fmt::print(
+          "results: {} of {} runs diverged (their metrics are of the finite part; a "
+          "result of the comparison, not a failed verdict)\n",
+          diverged, jobs.size());
     }
     fmt::print("{}\n", out.verdicts);
   }

@@ -66,14 +66,15 @@ TEST_CASE("scara_controllers: the study file, its TDC-PID and the velocity PID's
   REQUIRE(velocity.tune == "given");
 
   // Both cases: the paper's arm (the shipped scenarios are frictionless) plus the same stated
-  // viscous joint friction, 10 and 2 N*m*s/rad.
+  // viscous joint friction, 10 and 2 N*m*s/rad, and overshoot/settling against the target.
   for (size_t i = 0; i < 2; ++i) {
     INFO(study.cases[i].label);
     const Scenario shipped = LoadScenario(study.cases[i].scenario);
     CHECK(shipped.model.params["viscous1"].value<double>().value() == 0.0);
     CHECK(shipped.model.params["viscous2"].value<double>().value() == 0.0);
-    CHECK(study.cases[i].set ==
-          std::vector<std::string>{"model.params.viscous1=10.0", "model.params.viscous2=2.0"});
+    CHECK(study.cases[i].set == std::vector<std::string>{"model.params.viscous1=10.0",
+                                                         "model.params.viscous2=2.0",
+                                                         "report.final_value=reference"});
   }
   // The ultimate-gain PIDs tune both joints.
   for (const char* label : {"Z-N", "T-L"}) {
@@ -229,8 +230,12 @@ TEST_CASE("scara_controllers: decentralized ultimate-gain tuning needs the joint
     INFO(j);
     const std::string p(j);
     CHECK(m_tdc.at(p + ".overshoot") < 0.1);
-    CHECK(m_zn.at(p + ".overshoot") > 20.0);  // percent; measured 363 % and 74 %
+    CHECK(m_zn.at(p + ".overshoot") > 20.0);  // percent of the 0.5 rad target; 109 %, 139 %
     CHECK(m_zn.at(p + ".u_rms") > 5 * m_tdc.at(p + ".u_rms"));
+    // Still oscillating at 2 s: no settling time (the study's row is "not settled").
+    CHECK(std::isfinite(m_tdc.at(p + ".settling_time")));
+    CHECK_FALSE(std::isfinite(m_zn.count(p + ".settling_time") ? m_zn.at(p + ".settling_time")
+                                                                 : NAN));
   }
 }
 
