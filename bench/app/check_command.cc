@@ -47,8 +47,44 @@ std::string Describe(double v) { return std::isfinite(v) ? fmt::format("{:.4g}",
 struct CheckTarget {
   bool is_run_folder = false;
   std::string toml_path;
-  Recording folder_recording;
+  Recording folder_recording;  ///< signals.csv, with summary.json's units when it has them.
+  bool has_summary = false;    ///< The run folder has a summary.json.
+  std::string summary_status;  ///< summary.json "status" (ok | failed_checks | diverged).
+  double diverged_at = 0;      ///< s, summary.json "diverged_at" of a diverged run.
 };
+
+/// Reads a run folder's summary.json (as `loopbench run` writes it) into `t`: the status
+/// (whether the run diverged, and when) and each channel's unit. Throws ConfigError naming the
+/// file and key when it is there but not what `loopbench run` writes.
+void ReadFolderSummary(const std::string& folder, CheckTarget* t) {
+  const std::string path = folder + "/summary.json";
+  if (!fs::exists(path)) return;
+  std::ifstream in(path);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) {
+    throw ConfigError(path + ": not valid JSON; expected the summary.json `loopbench run` "
+                             "writes (re-run the scenario, or remove the file to check the "
+                             "recording alone)");
+  }
+  if (!j.contains("status") || !j["status"].is_string()) {
+    throw ConfigError(path + ": no string \"status\" (expected ok, failed_checks or diverged, "
+                             "as `loopbench run` writes it)");
+  }
+  t->has_summary = true;
+  t->summary_status = j["status"].get<std::string>();
+  if (t->summary_status == "diverged") {
+    if (!j.contains("diverged_at") || !j["diverged_at"].is_number()) {
+      throw ConfigError(path + ": status \"diverged\" without a number \"diverged_at\" (s)");
+    }
+    t->diverged_at = j["diverged_at"].get<double>();
+  }
+  if (j.contains("units") && j["units"].is_object()) {
+    for (Channel& c : t->folder_recording.channels) {
+      const auto it = j["units"].find(c.name);
+      if (it != j["units"].end() && it->is_string()) c.unit = it->get<std::string>();
+    }
+  }
+}
 
 CheckTarget ReadTarget(const GoldenArgs& args) {
   CheckTarget t;
@@ -66,9 +102,46 @@ CheckTarget ReadTarget(const GoldenArgs& args) {
       throw ConfigError(args.target + ": --engine applies to a scenario file; a run folder "
                                       "is checked on the engine it ran on");
     }
+    if (!args.overrides.empty()) {
+      throw ConfigError(fmt::format(
+          "{}: --set {} applies to a scenario file; a run folder is checked as it ran (its "
+          "recording cannot change). Check the scenario file with the override instead, e.g. "
+          "`loopbench check <scenario>.toml --set {}`",
+          args.target, fmt::join(args.overrides, " "), args.overrides.front()));
+    }
     t.folder_recording = ReadCsv(csv_path);
+    ReadFolderSummary(args.target, &t);
   }
   return t;
+}
+
+/// Whether a run folder's run diverged: its summary.json says so; without one (a folder not
+/// written by `loopbench run`, or edited), the only early end `loopbench run` has is a
+/// divergence, so a recording that ends more than one row before the folder's own scenario
+/// duration is taken as diverged there, and one that reaches it as not diverged.
+void FolderDivergence(const CheckTarget& t, const Scenario& s, RunResult* run) {
+  if (t.has_summary) {
+    run->diverged = t.summary_status == "diverged";
+    run->diverged_at = t.diverged_at;
+    return;
+  }
+  const Recording& rec = run->recording;
+  const std::size_t n = rec.rows();
+  const double last_spacing = n >= 2 ? rec.time[n - 1] - rec.time[n - 2] : 0;
+  run->diverged = n > 0 && rec.time.back() + last_spacing <
+                               s.duration - 1e-9 * std::max(1.0, s.duration);
+  run->diverged_at = rec.time.empty() ? 0 : rec.time.back();
+}
+
+/// Says what a run folder without summary.json means for the check.
+void NoteMissingSummary(const CheckTarget& t, const RunResult& run) {
+  if (!t.is_run_folder || t.has_summary) return;
+  fmt::print("  note: no summary.json in the run folder: channel units unknown; {}\n",
+             run.diverged ? fmt::format("the recording ends at t = {:g} s, before the "
+                                        "scenario's duration, so the run is taken as diverged",
+                                        run.diverged_at)
+                          : std::string("the recording reaches the scenario's duration, so the "
+                                        "run is taken as not diverged"));
 }
 
 /// Refuses an --out whose <scenario> folder (which check replaces) holds the run folder.
@@ -118,29 +191,6 @@ void Judge(const EngineRegression& r, const std::string& scenario,
   verdicts->Judge(r.passed, fmt::format("{}/regression {}", scenario, r.engine), why);
 }
 
-/// Whether a run folder's run diverged: its summary.json says so, or (without one) its
-/// recording ends before the scenario's duration.
-void FolderDivergence(const std::string& folder, const Scenario& s, RunResult* run) {
-  const std::string summary = folder + "/summary.json";
-  if (fs::exists(summary)) {
-    std::ifstream in(summary);
-    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-    if (j.is_object() && j.contains("status") && j["status"].is_string()) {
-      run->diverged = j["status"] == "diverged";
-      if (run->diverged && j.contains("diverged_at") && j["diverged_at"].is_number()) {
-        run->diverged_at = j["diverged_at"].get<double>();
-      }
-      return;
-    }
-  }
-  const Recording& rec = run->recording;
-  const std::size_t n = rec.rows();
-  const double last_spacing = n >= 2 ? rec.time[n - 1] - rec.time[n - 2] : 0;
-  run->diverged = n > 0 && rec.time.back() + last_spacing <
-                               s.duration - 1e-9 * std::max(1.0, s.duration);
-  run->diverged_at = rec.time.empty() ? 0 : rec.time.back();
-}
-
 /// `check --against FILE`: the mapped channels compared with an external CSV.
 int CheckAgainst(const GoldenArgs& args) {
   if (!args.references_dir.empty()) {
@@ -176,7 +226,8 @@ int CheckAgainst(const GoldenArgs& args) {
     if (target.is_run_folder) {
       run->engine = e;
       run->recording = std::move(target.folder_recording);
-      FolderDivergence(args.target, s, run.get());
+      FolderDivergence(target, s, run.get());
+      NoteMissingSummary(target, *run);
     } else {
       *run = RunScenario(s, e);
       WriteRunFolder(s, Evaluate(s, *run), out + "/" + e);
@@ -209,21 +260,42 @@ int BlessCommand(const GoldenArgs& args) {
   const std::string dir = ReferencesOf(args.references_dir);
   const std::vector<std::string> engines = EnginesFor(s, args.engine);
   fmt::print("{}: {}\n", s.name, s.source_file);
+  if (!args.overrides.empty()) {
+    fmt::print("  overrides: --set {} (blessed into the reference: a plain `check` of the "
+               "file no longer matches its hash)\n",
+               fmt::join(args.overrides, " --set "));
+  }
+  // Every engine runs and is prepared first: a later engine that diverges (exit 2) leaves
+  // every earlier reference as it was.
+  std::vector<PreparedReference> prepared;
   for (const std::string& e : engines) {
     const RunResult run = RunScenario(s, e);
-    const std::vector<ChannelChange> changes = WriteReference(dir, s, run);
-    const std::string csv = ReferenceCsvPath(dir, s.name, e);
+    prepared.push_back(PrepareReference(dir, s, run));
+  }
+  for (PreparedReference& p : prepared) CommitReference(&p);
+  for (const PreparedReference& p : prepared) {
+    const std::vector<ChannelChange>& changes = p.changes;
     std::map<std::string, int> counts;
     for (const ChannelChange& c : changes) ++counts[c.status];
     std::vector<std::string> parts;
-    for (const auto& [status, n] : counts) parts.push_back(fmt::format("{} {}", n, status));
-    fmt::print("  {}: blessed {} ({} channels: {})\n", e, csv, changes.size(),
-               fmt::join(parts, ", "));
+    if (!p.previous_error.empty()) {
+      parts.push_back("previous reference unreadable: " + p.previous_error);
+    } else {
+      for (const auto& [status, n] : counts) parts.push_back(fmt::format("{} {}", n, status));
+    }
+    fmt::print("  {}: blessed {} ({} channels: {})\n", p.info.engine, p.csv_path,
+               changes.size(), fmt::join(parts, ", "));
+    if (!p.previous_scenario_hash.empty() && p.previous_scenario_hash != p.info.scenario_hash) {
+      fmt::print("    scenario hash {} differs from the previous bless's {} (of {}): the "
+                 "effective scenario changed\n",
+                 p.info.scenario_hash, p.previous_scenario_hash, p.previous_date);
+    }
     for (const ChannelChange& c : changes) {
       if (c.status == "changed") {
-        fmt::print("    {:<32} changed: max |diff| {:.4g} at t = {} s\n", c.channel,
-                   c.max_abs_difference, Describe(c.at_time));
-      } else if (c.status != "unchanged") {
+        fmt::print("    {:<32} changed: max |diff| {:.4g}{} at t = {} s\n", c.channel,
+                   c.max_abs_difference, c.unit.empty() ? "" : " " + c.unit,
+                   Describe(c.at_time));
+      } else if (c.status != "unchanged" && p.previous_error.empty()) {
         fmt::print("    {:<32} {}\n", c.channel, c.status);
       }
     }
@@ -282,10 +354,8 @@ int CheckCommand(const GoldenArgs& args) {
     if (is_run_folder) {
       run->engine = engines[i];
       run->recording = std::move(folder_recording);
-      // A run folder of a run that diverged ends early: its time range says so.
-      run->diverged = !run->recording.time.empty() &&
-                      run->recording.time.back() < refs[i]->recording.time.back() - 1e-9;
-      run->diverged_at = run->recording.time.empty() ? 0 : run->recording.time.back();
+      FolderDivergence(check_target, s, run.get());
+      NoteMissingSummary(check_target, *run);
     } else {
       *run = RunScenario(s, engines[i]);
       const Summary summary = Evaluate(s, *run);

@@ -122,7 +122,8 @@ int Main(int argc, char** argv) {
   bless->add_option("--engine", bless_args.engine,
                     "bullet | ode | reference | all (default: the scenario's)");
   bless->add_option("--references", bless_args.references_dir,
-                    "references folder (default: bench/references, or $LOOPBENCH_REFERENCES)");
+                    "references folder (default: $LOOPBENCH_REFERENCES when that environment "
+                    "variable is set and not empty, else bench/references)");
   bless->add_option("--set", bless_args.overrides, "override a scenario key")->take_all();
 
   auto* check = app.add_subcommand(
@@ -132,8 +133,11 @@ int Main(int argc, char** argv) {
   check->add_option("--engine", check_args.engine,
                     "bullet | ode | reference | all (default: every engine with a reference)");
   check->add_option("--references", check_args.references_dir,
-                    "references folder (default: bench/references, or $LOOPBENCH_REFERENCES)");
-  check->add_option("--set", check_args.overrides, "override a scenario key")->take_all();
+                    "references folder (default: $LOOPBENCH_REFERENCES when that environment "
+                    "variable is set and not empty, else bench/references)");
+  check->add_option("--set", check_args.overrides,
+                    "override a scenario key (a scenario file only; refused with a run folder)")
+      ->take_all();
   check->add_option("--out", check_args.out_dir, "output directory (default out/check/)");
   check->add_option("--tolerance", check_args.tolerance,
                     "relative tube size (default: the scenario's [report] regression_tolerance)")

@@ -175,6 +175,41 @@ ChannelMap ParseChannelMap(const std::string& text, const std::vector<std::strin
   return m;
 }
 
+namespace {
+
+/// Whether `cell` is a whole number (strtod reads all of it).
+bool IsNumber(const std::string& cell) {
+  if (cell.empty()) return false;
+  char* end = nullptr;
+  std::strtod(cell.c_str(), &end);
+  return end == cell.c_str() + cell.size();
+}
+
+/// A hint when the header line is numeric and the comment line before it (`number`, `comment`)
+/// reads as a header of as many names: numpy's savetxt(..., header='time,x') writes
+/// '# time,x', which is skipped as a comment. "" otherwise.
+std::string CommentedHeaderHint(std::size_t number, const std::string& comment,
+                                const std::vector<std::string>& header_cells) {
+  if (number == 0) return "";
+  for (const std::string& c : header_cells) {
+    if (!IsNumber(c)) return "";
+  }
+  std::string names = Trim(comment);
+  const std::size_t after_hashes = names.find_first_not_of('#');
+  if (after_hashes == std::string::npos) return "";
+  names = Trim(names.substr(after_hashes));
+  const std::vector<std::string> cells = SplitCells(names, DetectSeparator(names));
+  bool any_name = false;
+  for (const std::string& c : cells) any_name = any_name || (!c.empty() && !IsNumber(c));
+  if (cells.size() != header_cells.size() || !any_name) return "";
+  return fmt::format(
+      ". The first line read is numbers; the header seems to be the comment line {} ('{}'): "
+      "remove the '# ' (numpy savetxt: comments='')",
+      number, Trim(comment));
+}
+
+}  // namespace
+
 ExternalReference ReadExternalReference(const ExternalOptions& options) {
   ExternalReference ext;
   ext.options = options;
@@ -198,6 +233,7 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
 
   // Lines, with their 1-based numbers; blank and '#' lines skipped.
   std::vector<std::pair<std::size_t, std::string>> lines;
+  std::pair<std::size_t, std::string> last_comment{0, ""};  // the last '#' line before the header
   {
     std::size_t start = 0, number = 0;
     if (bytes.compare(0, 3, "\xEF\xBB\xBF") == 0) start = 3;
@@ -207,7 +243,11 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
       std::string line = bytes.substr(start, end - start);
       ++number;
       if (!line.empty() && line.back() == '\r') line.pop_back();
-      if (!Trim(line).empty() && Trim(line)[0] != '#') lines.emplace_back(number, line);
+      if (!Trim(line).empty() && Trim(line)[0] != '#') {
+        lines.emplace_back(number, line);
+      } else if (lines.empty() && !Trim(line).empty()) {
+        last_comment = {number, line};
+      }
       if (end == bytes.size()) break;
       start = end + 1;
     }
@@ -220,6 +260,8 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
   const std::size_t header_line = lines.front().first;
   ext.separator = DetectSeparator(lines.front().second);
   ext.columns = SplitCells(lines.front().second, ext.separator);
+  const std::string header_hint = CommentedHeaderHint(last_comment.first, last_comment.second,
+                                                      ext.columns);
 
   // The time column.
   std::string time_name;
@@ -233,8 +275,9 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
     if (time_name.empty()) {
       throw ConfigError(fmt::format(
           "{}:{}: no time column: none of 'time', 'Time', 't' among the columns found ({}, "
-          "separator {}); name it with --time-column NAME[*SCALE]",
-          file, header_line, ColumnList(ext.columns), SeparatorName(ext.separator)));
+          "separator {}); name it with --time-column NAME[*SCALE]{}",
+          file, header_line, ColumnList(ext.columns), SeparatorName(ext.separator),
+          header_hint));
     }
   } else if (!SplitScaled(options.time_column, ext.columns,
                           fmt::format("{}:{}: --time-column", file, header_line), &time_name,
@@ -252,8 +295,9 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
   if (time_index < 0) {
     throw ConfigError(fmt::format(
         "{}:{}: --time-column '{}': no such column; the columns found "
-        "are {} (separator {})",
-        file, header_line, time_name, ColumnList(ext.columns), SeparatorName(ext.separator)));
+        "are {} (separator {}){}",
+        file, header_line, time_name, ColumnList(ext.columns), SeparatorName(ext.separator),
+        header_hint));
   }
 
   // The maps.
@@ -271,9 +315,9 @@ ExternalReference ReadExternalReference(const ExternalOptions& options) {
     if (index < 0) {
       throw ConfigError(
           fmt::format("{}:{}: --map '{}': no column '{}'; the columns found are "
-                      "{} (separator {})",
+                      "{} (separator {}){}",
                       file, header_line, text, m.column, ColumnList(ext.columns),
-                      SeparatorName(ext.separator)));
+                      SeparatorName(ext.separator), header_hint));
     }
     if (index == time_index) {
       throw ConfigError(fmt::format("{}:{}: --map '{}': '{}' is the time column", file, header_line,

@@ -265,25 +265,31 @@ std::vector<std::string> StoredEngines(const std::string& dir, const std::string
   return out;
 }
 
-std::vector<ChannelChange> WriteReference(const std::string& dir, const Scenario& scenario,
-                                          const RunResult& run) {
+PreparedReference PrepareReference(const std::string& dir, const Scenario& scenario,
+                                   const RunResult& run) {
   if (run.diverged) {
     throw ConfigError(fmt::format("{} on {}: the run diverged at t = {:g} s ({}); a diverged "
                                   "run is not blessed",
                                   scenario.name, run.engine, run.diverged_at,
                                   run.diverged_channel));
   }
-  const std::string csv = ReferenceCsvPath(dir, scenario.name, run.engine);
-  const std::string json = ReferenceJsonPath(dir, scenario.name, run.engine);
+  PreparedReference p;
+  p.csv_path = ReferenceCsvPath(dir, scenario.name, run.engine);
+  p.json_path = ReferenceJsonPath(dir, scenario.name, run.engine);
   // The earlier reference, if any reads: for the change report.
   std::optional<StoredReference> old;
-  try {
-    if (fs::exists(json)) old = ReadReference(dir, scenario.name, run.engine);
-  } catch (const ConfigError&) {
-    old.reset();
+  p.had_previous = fs::exists(p.json_path);
+  if (p.had_previous) {
+    try {
+      old = ReadReference(dir, scenario.name, run.engine);
+      p.previous_scenario_hash = old->info.scenario_hash;
+      p.previous_date = old->info.date;
+    } catch (const ConfigError& e) {
+      old.reset();
+      p.previous_error = e.what();
+    }
   }
-  fs::create_directories(fs::path(csv).parent_path());
-  ReferenceInfo info;
+  ReferenceInfo& info = p.info;
   info.loopbench_version = LoopbenchVersion();
   info.scenario = scenario.name;
   info.engine = run.engine;
@@ -294,22 +300,14 @@ std::vector<ChannelChange> WriteReference(const std::string& dir, const Scenario
   info.tolerance = scenario.report.regression_tolerance;
   info.recorded_rows = run.recording.rows();
   info.max_rows = kMaxReferenceRows;
-  const Recording stored = DecimateRows(run.recording, kMaxReferenceRows, &info.decimation);
-  info.stored_rows = stored.rows();
-  // Both files beside their targets first, then renamed: the CSV, then its sidecar.
-  const std::string pid = std::to_string(getpid());
-  const std::string csv_new = csv + ".new-" + pid;
-  const std::string json_new = json + ".new-" + pid;
-  WriteCsv(stored, csv_new);
-  info.csv_hash = Fnv1a64Hex(ReadBytes(csv_new));
-  WriteFileAtomically(json_new, InfoJson(info).dump(2) + "\n");
-  fs::rename(csv_new, csv);
-  fs::rename(json_new, json);
+  p.stored = DecimateRows(run.recording, kMaxReferenceRows, &info.decimation);
+  info.stored_rows = p.stored.rows();
 
-  std::vector<ChannelChange> changes;
+  const Recording& stored = p.stored;
   for (std::size_t c = 0; c < stored.channels.size(); ++c) {
     ChannelChange ch;
     ch.channel = stored.channels[c].name;
+    ch.unit = stored.channels[c].unit;
     ch.at_time = NAN;
     const int oi = old ? old->recording.Find(ch.channel) : -1;
     if (!old) {
@@ -323,14 +321,34 @@ std::vector<ChannelChange> WriteReference(const std::string& dir, const Scenario
       ch.at_time = at;
       ch.status = d == 0 && old->recording.rows() == stored.rows() ? "unchanged" : "changed";
     }
-    changes.push_back(ch);
+    p.changes.push_back(ch);
   }
   if (old) {
     for (const Channel& oc : old->recording.channels) {
-      if (stored.Find(oc.name) < 0) changes.push_back({oc.name, "removed", NAN, NAN});
+      if (stored.Find(oc.name) < 0) p.changes.push_back({oc.name, oc.unit, "removed", NAN, NAN});
     }
   }
-  return changes;
+  return p;
+}
+
+void CommitReference(PreparedReference* p) {
+  fs::create_directories(fs::path(p->csv_path).parent_path());
+  // Both files beside their targets first, then renamed: the CSV, then its sidecar.
+  const std::string pid = std::to_string(getpid());
+  const std::string csv_new = p->csv_path + ".new-" + pid;
+  const std::string json_new = p->json_path + ".new-" + pid;
+  WriteCsv(p->stored, csv_new);
+  p->info.csv_hash = Fnv1a64Hex(ReadBytes(csv_new));
+  WriteFileAtomically(json_new, InfoJson(p->info).dump(2) + "\n");
+  fs::rename(csv_new, p->csv_path);
+  fs::rename(json_new, p->json_path);
+}
+
+std::vector<ChannelChange> WriteReference(const std::string& dir, const Scenario& scenario,
+                                          const RunResult& run) {
+  PreparedReference p = PrepareReference(dir, scenario, run);
+  CommitReference(&p);
+  return p.changes;
 }
 
 std::pair<double, int> RegressionTolerance::For(const std::string& channel) const {
@@ -390,11 +408,23 @@ EngineRegression CompareWithStored(const StoredReference& ref, const RunResult& 
   const bool start_differs = std::fabs(test.time.front() - rr.time.front()) > slack;
   const bool end_differs = !run.diverged && std::fabs(test.time.back() - rr.time.back()) > slack;
   if (start_differs || end_differs) {
+    // The same grid has the reference's second stored row (recorded row k) at the run's row k;
+    // another [record] period or [physics] step moves it (and usually the end with it).
+    const std::size_t k = ref.info.decimation;
+    const bool grid_differs =
+        test.rows() < 2 || test.rows() <= k || std::fabs(test.time[k] - rr.time[1]) > slack;
+    const std::string why =
+        grid_differs
+            ? fmt::format("the recording grid changed: the reference was recorded every {:.6g} s, "
+                          "the run every {:.6g} s: [record] period or [physics] step changed?",
+                          (rr.time[1] - rr.time[0]) / static_cast<double>(k),
+                          test.rows() >= 2 ? test.time[1] - test.time[0] : NAN)
+            : std::string("the same recording grid: duration changed?");
     throw ConfigError(fmt::format(
-        "{}: time ranges differ: reference {:g} .. {:g} s, {} run {:g} .. {:g} s (duration "
-        "changed? re-bless the reference if intended)",
+        "{}: time ranges differ: reference {:g} .. {:g} s, {} run {:g} .. {:g} s ({} re-bless "
+        "the reference if intended)",
         ref.csv_path, rr.time.front(), rr.time.back(), run.engine, test.time.front(),
-        test.time.back()));
+        test.time.back(), why));
   }
   if (scenario_hash != ref.info.scenario_hash) {
     er.warnings.push_back(fmt::format(

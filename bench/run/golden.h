@@ -15,8 +15,10 @@
 
 namespace lb {
 
-/// At most this many rows per channel in a stored reference: every k-th recorded row is kept,
-/// k = ceil(rows / kMaxReferenceRows), and the last row always. Chosen for the repository's
+/// The decimation limit of a stored reference: every k-th recorded row is kept,
+/// k = ceil(rows / kMaxReferenceRows), and the last row always, so a reference holds at most
+/// kMaxReferenceRows + 1 rows (the + 1 when rows is a multiple of k, k >= 2: rows 0, k, ...,
+/// rows - k, then the last row, rows - 1). Chosen for the repository's
 /// size (bench/references/README.md: every shipped scenario on every engine, all channels, in
 /// about 10 MB): the tight tube's half-width of 0.002 x the time range is then 0.6 x the row
 /// spacing, so the tube still follows the stored points; a feature shorter than k recording
@@ -36,7 +38,8 @@ struct ReferenceInfo {
   std::size_t recorded_rows = 0;   ///< Rows of the run.
   std::size_t stored_rows = 0;     ///< Rows in the CSV.
   std::size_t decimation = 1;      ///< Every k-th recorded row is stored (plus the last).
-  std::size_t max_rows = kMaxReferenceRows;  ///< The limit the decimation kept to.
+  std::size_t max_rows = kMaxReferenceRows;  ///< The decimation limit (DecimateRows: at most
+                                             ///< max_rows + 1 rows stored).
   std::string csv_hash;            ///< Fnv1a64Hex of the CSV file's bytes.
 };
 
@@ -66,7 +69,8 @@ std::string ReferenceCsvPath(const std::string& dir, const std::string& scenario
 std::string ReferenceJsonPath(const std::string& dir, const std::string& scenario,
                               const std::string& engine);
 
-/// Every kth row of `rec` (k = ceil(rows / max_rows)) and the last; `*k` receives k.
+/// Every kth row of `rec` (k = ceil(rows / max_rows)) and the last; `*k` receives k. The result
+/// has at most max_rows + 1 rows (max_rows + 1 exactly when rows = k x max_rows, k >= 2).
 Recording DecimateRows(const Recording& rec, std::size_t max_rows, std::size_t* k);
 
 /// Reads `<dir>/<scenario>/<engine>.{csv,json}`. Throws ConfigError naming the file and what is
@@ -81,17 +85,41 @@ std::vector<std::string> StoredEngines(const std::string& dir, const std::string
 /// One channel's difference between an earlier and a new reference (what `bless` prints).
 struct ChannelChange {
   std::string channel;
+  std::string unit;     ///< The channel's unit (the run's), "" if it has none.
   std::string status;   ///< new | changed | unchanged | added | removed.
   double max_abs_difference = 0;  ///< Channel unit; the new reference linearly interpolated
                                   ///< at the old one's times.
   double at_time = 0;   ///< s.
 };
 
-/// Writes the reference of `run` (decimated, DecimateRows) for `scenario` into `dir`, replacing
-/// an earlier one: both files are written beside their targets and renamed when complete, the
-/// CSV first, so an interrupted bless leaves the earlier pair or a pair whose CSV hash no longer
-/// matches (ReadReference says so), never a half-written file. Returns the per-channel change
-/// against the earlier reference ("new" for all when there was none or it did not read).
+/// A reference ready to be written (PrepareReference), and what it changes.
+struct PreparedReference {
+  std::string csv_path, json_path;
+  ReferenceInfo info;  ///< csv_hash is set by CommitReference.
+  Recording stored;    ///< The decimated recording (DecimateRows), with the run's units.
+  bool had_previous = false;            ///< A sidecar existed before.
+  std::string previous_error;           ///< Why the previous reference did not read ("" = it
+                                        ///< read, or there was none).
+  std::string previous_scenario_hash;   ///< The previous bless's scenario_hash ("" if none read).
+  std::string previous_date;            ///< The previous bless's date ("" if none read).
+  /// Per channel against the previous reference ("new" for all when there was none or it did
+  /// not read: previous_error says which).
+  std::vector<ChannelChange> changes;
+};
+
+/// Prepares the reference of `run` for `scenario` in `dir` without writing anything: decimates
+/// it, reads the previous reference (if any) and computes the per-channel change. Throws
+/// ConfigError for a run that diverged (a diverged run is not blessed).
+PreparedReference PrepareReference(const std::string& dir, const Scenario& scenario,
+                                   const RunResult& run);
+
+/// Writes a prepared reference, replacing an earlier one: both files are written beside their
+/// targets and renamed when complete, the CSV first, so an interrupted bless leaves the earlier
+/// pair or a pair whose CSV hash no longer matches (ReadReference says so), never a half-written
+/// file.
+void CommitReference(PreparedReference* prepared);
+
+/// PrepareReference then CommitReference; returns the per-channel change.
 std::vector<ChannelChange> WriteReference(const std::string& dir, const Scenario& scenario,
                                           const RunResult& run);
 

@@ -548,5 +548,49 @@ TEST_CASE("ReadExternalReference reads tab files with comments, quotes and scale
   CHECK_THROWS_AS(ParseChannelMap("y/a=b*0", {"b"}), ConfigError);
 }
 
+TEST_CASE("ReadExternalReference points at a header that numpy savetxt wrote as a comment",
+          "[regression][external]") {
+  const std::string dir = CaseDir("external_numpy_header");
+  ExternalOptions o;
+  o.maps = {"y/plant/output=x"};
+  // numpy.savetxt(f, a, delimiter=',', header='time,x') writes the header as '# time,x'.
+  o.file = WriteText(dir + "/numpy.csv", "# time,x\n0.000000e+00,5.000000e-01\n1.0e-01,1.0e+00\n");
+  std::string what;
+  try {
+    ReadExternalReference(o);
+  } catch (const ConfigError& e) {
+    what = e.what();
+  }
+  INFO(what);
+  CHECK(Contains(what, o.file + ":2: no time column"));
+  CHECK(Contains(what, "the comment line 1 ('# time,x')"));
+  CHECK(Contains(what, "remove the '# '"));
+  CHECK(Contains(what, "comments=''"));
+  // The same with the time column named: the mapped column's error gets the hint too.
+  o.time_column = "0.000000e+00";  // the first line's cells are taken as the header
+  what.clear();
+  try {
+    ReadExternalReference(o);
+  } catch (const ConfigError& e) {
+    what = e.what();
+  }
+  INFO(what);
+  CHECK(Contains(what, "no column 'x'"));
+  CHECK(Contains(what, "comment line 1"));
+  // A real header after a descriptive comment gets no hint: the comment is not column names.
+  o.time_column.clear();
+  o.file = WriteText(dir + "/described.csv", "# exported by the lab logger\nt,y\n0,0\n0.1,1\n");
+  o.maps = {"y/plant/output=x"};
+  what.clear();
+  try {
+    ReadExternalReference(o);
+  } catch (const ConfigError& e) {
+    what = e.what();
+  }
+  INFO(what);
+  CHECK(Contains(what, "no column 'x'"));
+  CHECK_FALSE(Contains(what, "comment line"));
+}
+
 }  // namespace
 }  // namespace lb::cli_test

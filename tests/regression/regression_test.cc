@@ -6,7 +6,10 @@
 
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <fmt/format.h>
+
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -293,6 +296,228 @@ TEST_CASE("bless writes atomically and never blesses a diverged run", "[regressi
   WriteText(c.sidecar(), sidecar);
   CheckExit2(Check(c), {c.csv(), "hash"});
   CHECK(csv6 != csv);
+}
+
+TEST_CASE("check of a run folder reads summary.json: a shorter run is a range error, not a "
+          "divergence", "[regression]") {
+  const GoldenCase c = MakeCase("folder_summary");
+  REQUIRE(Bless(c).code == 0);
+  REQUIRE(Cli({"run", c.file, "--set", "duration=0.02", "--out", c.dir + "/short"}).code == 0);
+  const std::string short_run = c.dir + "/short/cli_lti/reference";
+  const CliResult k = Cli({"check", short_run, "--references", c.refs, "--out", c.out});
+  INFO(k.output);
+  CheckExit2(k, {c.csv(), "time ranges differ", "duration changed"});
+  CHECK_FALSE(Contains(k.output, "diverged"));  // was "the run diverged at t = 0.02 s", exit 1
+  // Without summary.json the folder's own scenario (duration 0.02 s) says the run is complete.
+  fs::remove(short_run + "/summary.json");
+  const CliResult n = Cli({"check", short_run, "--references", c.refs, "--out", c.out});
+  INFO(n.output);
+  CheckExit2(n, {"time ranges differ"});
+  CHECK(Contains(n.output, "no summary.json"));
+  CHECK(Contains(n.output, "taken as not diverged"));
+  CHECK_FALSE(Contains(n.output, "the run diverged"));
+
+  // A run that diverged: its summary.json says so (exit 1), and without it the early end does.
+  Cli({"run", c.file, "--set", "controller.params.k=-10", "--out", c.dir + "/div"});
+  const std::string div_run = c.dir + "/div/cli_lti/reference";
+  REQUIRE(ReadJson(div_run + "/summary.json").at("status") == "diverged");
+  const double at = ReadJson(div_run + "/summary.json").at("diverged_at").get<double>();
+  const CliResult d = Cli({"check", div_run, "--references", c.refs, "--out", c.out});
+  INFO(d.output);
+  CHECK(d.code == 1);
+  CHECK(Contains(d.output, fmt::format("diverged at t = {:g} s", at)));
+  fs::remove(div_run + "/summary.json");
+  const CliResult d2 = Cli({"check", div_run, "--references", c.refs, "--out", c.out});
+  INFO(d2.output);
+  CHECK(d2.code == 1);
+  CHECK(Contains(d2.output, "taken as diverged"));
+  // A summary.json that is not one is bad input.
+  WriteText(div_run + "/summary.json", "{ \"status\": ");
+  CheckExit2(Cli({"check", div_run, "--references", c.refs, "--out", c.out}),
+             {div_run + "/summary.json", "not valid JSON"});
+}
+
+TEST_CASE("check refuses --set with a run folder", "[regression]") {
+  const GoldenCase c = MakeCase("folder_set");
+  REQUIRE(Bless(c).code == 0);
+  REQUIRE(Cli({"run", c.file, "--out", c.dir + "/runs"}).code == 0);
+  const std::string folder = c.dir + "/runs/cli_lti/reference";
+  const CliResult k = Cli({"check", folder, "--references", c.refs, "--out", c.out, "--set",
+                           "controller.params.k=5.5"});
+  INFO(k.output);
+  CheckExit2(k, {folder, "--set controller.params.k=5.5", "scenario file"});
+  CHECK_FALSE(fs::exists(c.out + "/cli_lti"));
+  // Without --set the same folder passes (the refusal is about the option, not the folder).
+  CHECK(Cli({"check", folder, "--references", c.refs, "--out", c.out}).code == 0);
+}
+
+TEST_CASE("check of a run folder reports the channel units of a scenario-file check",
+          "[regression]") {
+  const std::string dir = CaseDir("regression_folder_units");
+  const std::string file = ShippedScenario("mass_spring_open_loop");
+  const std::string refs = dir + "/refs";
+  const std::vector<std::string> shorter = {"--set", "duration=0.2"};
+  std::vector<std::string> bless = {"bless", file, "--engine", "reference", "--references", refs};
+  bless.insert(bless.end(), shorter.begin(), shorter.end());
+  REQUIRE(Cli(bless).code == 0);
+  const std::vector<std::string> changed = {"--set", "duration=0.2", "--set",
+                                            "model.params.stiffness=150"};
+  std::vector<std::string> run = {"run", file, "--engine", "reference", "--out", dir + "/runs"};
+  run.insert(run.end(), changed.begin(), changed.end());
+  Cli(run);
+  const CliResult f = Cli({"check", dir + "/runs/mass_spring_open_loop/reference",
+                           "--references", refs, "--out", dir + "/out_folder"});
+  std::vector<std::string> check = {"check", file, "--engine", "reference", "--references", refs,
+                                    "--out", dir + "/out_file"};
+  check.insert(check.end(), changed.begin(), changed.end());
+  const CliResult s = Cli(check);
+  INFO(f.output);
+  INFO(s.output);
+  REQUIRE(f.code == 1);
+  REQUIRE(s.code == 1);
+  CHECK(Contains(f.output, " m\n"));  // "outside: y/cart/position at t = ... s by ... m"
+  const json jf = ReadJson(dir + "/out_folder/mass_spring_open_loop/regression.json");
+  const json js = ReadJson(dir + "/out_file/mass_spring_open_loop/regression.json");
+  const json& cf = jf.at("engines").at("reference").at("channels");
+  const json& cs = js.at("engines").at("reference").at("channels");
+  CHECK(cf.at("y/cart/position").at("unit") == "m");
+  CHECK(cf.at("u/cart/force").at("unit") == "N");
+  for (const auto& [name, ch] : cs.items()) {
+    INFO(name);
+    CHECK(cf.at(name).at("unit") == ch.at("unit"));
+  }
+  // The terminal lines name the same units.
+  for (const std::string& line : {std::string("y/cart/position at t = "),
+                                  std::string("y/cart/velocity at t = ")}) {
+    INFO(line);
+    const std::size_t a = f.output.find(line), b = s.output.find(line);
+    REQUIRE(a != std::string::npos);
+    REQUIRE(b != std::string::npos);
+    CHECK(f.output.substr(a, f.output.find('\n', a) - a) ==
+          s.output.substr(b, s.output.find('\n', b) - b));
+  }
+}
+
+TEST_CASE("bless prints its overrides, a changed scenario hash, units and an unreadable "
+          "previous reference", "[regression]") {
+  const GoldenCase c = MakeCase("bless_messages");
+  const CliResult first = Bless(c);
+  INFO(first.output);
+  REQUIRE(first.code == 0);
+  CHECK_FALSE(Contains(first.output, "overrides"));
+  CHECK_FALSE(Contains(first.output, "scenario hash"));
+  const std::string old_hash = ReadJson(c.sidecar()).at("scenario_hash");
+  // The same scenario again: no hash note.
+  const CliResult same = Bless(c);
+  INFO(same.output);
+  CHECK_FALSE(Contains(same.output, "scenario hash"));
+  const CliResult b = Bless(c, {"--set", "controller.params.k=5.5"});
+  INFO(b.output);
+  REQUIRE(b.code == 0);
+  CHECK(Contains(b.output, "overrides: --set controller.params.k=5.5"));
+  const std::string new_hash = ReadJson(c.sidecar()).at("scenario_hash");
+  REQUIRE(new_hash != old_hash);
+  CHECK(Contains(b.output, "scenario hash " + new_hash + " differs from the previous bless's " +
+                               old_hash));
+  // The run folder's summary.json gives the channels' units; bless prints them after |diff|.
+  REQUIRE(Cli({"run", c.file, "--out", c.dir + "/runs"}).code == 0);
+  const std::string unit =
+      ReadJson(c.dir + "/runs/cli_lti/reference/summary.json").at("units").at("y/plant/output");
+  const std::string line = b.output.substr(b.output.find("y/plant/output"));
+  INFO(line);
+  CHECK(Contains(line.substr(0, line.find('\n')),
+                 unit.empty() ? std::string(" at t = ") : " " + unit + " at t = "));
+  // A corrupt previous reference is said to be unreadable, not "new".
+  WriteText(c.sidecar(), "{ \"scenario\": ");
+  const CliResult r = Bless(c);
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(Contains(r.output, "previous reference unreadable: " + c.sidecar()));
+  CHECK(Contains(r.output, "not valid JSON"));
+  CHECK_FALSE(Contains(r.output, " new"));
+  CHECK(Check(c).code == 0);
+}
+
+TEST_CASE("bless --engine all replaces no reference when a later engine diverges",
+          "[regression]") {
+  const std::string dir = CaseDir("regression_bless_all");
+  const std::string file = ShippedScenario("mass_spring_open_loop");
+  const std::string refs = dir + "/refs";
+  // A coarse step: bullet (stable here) runs first, ODE diverges on the stiff spring, the
+  // reference engine (exact zero-order hold) never does.
+  const std::vector<std::string> coarse = {"--set", "physics.step=0.1", "--set",
+                                           "controller.period=0.1", "--set", "record.period=0.1",
+                                           "--engine", "all", "--references", refs};
+  std::vector<std::string> ok = {"bless", file};
+  ok.insert(ok.end(), coarse.begin(), coarse.end());
+  REQUIRE(Cli(ok).code == 0);
+  std::map<std::string, std::string> before;
+  for (const char* e : {"bullet", "ode", "reference"}) {
+    before[e] = ReadText(ReferenceCsvPath(refs, "mass_spring_open_loop", e)) +
+                ReadText(ReferenceJsonPath(refs, "mass_spring_open_loop", e));
+  }
+  std::vector<std::string> stiff = ok;
+  stiff.insert(stiff.end(), {"--set", "model.params.stiffness=1000"});
+  const CliResult b = Cli(stiff);
+  INFO(b.output);
+  CheckExit2(b, {"ode", "diverged", "not blessed"});
+  for (const char* e : {"bullet", "ode", "reference"}) {
+    INFO(e);
+    CHECK(ReadText(ReferenceCsvPath(refs, "mass_spring_open_loop", e)) +
+              ReadText(ReferenceJsonPath(refs, "mass_spring_open_loop", e)) ==
+          before[e]);
+  }
+  CHECK(PartialFiles(refs).empty());
+  for (const auto& e : fs::recursive_directory_iterator(refs)) {
+    INFO(e.path());
+    CHECK_FALSE(Contains(e.path().filename().string(), ".new-"));
+  }
+}
+
+TEST_CASE("check says the recording grid changed, not the duration, for another record period",
+          "[regression]") {
+  const GoldenCase c = MakeCase("grid_message");
+  REQUIRE(Bless(c).code == 0);
+  // 0.006 s does not divide 0.05 s: the run ends at 0.048 s, so the range differs too.
+  const CliResult k = Check(c, {"--set", "record.period=0.006"});
+  INFO(k.output);
+  CheckExit2(k, {c.csv(), "time ranges differ", "recording grid changed", "every 0.002 s",
+                 "every 0.006 s"});
+  CHECK_FALSE(Contains(k.output, "duration changed"));
+}
+
+TEST_CASE("DecimateRows keeps every k-th row and the last: at most max_rows + 1 rows",
+          "[regression]") {
+  for (const std::size_t rows : {1, 2, 299, 300, 301, 599, 600, 601, 4000, 5001, 9000}) {
+    Recording rec;
+    rec.channels = {Channel{"y/a", "m"}};
+    rec.columns.resize(1);
+    for (std::size_t r = 0; r < rows; ++r) {
+      rec.time.push_back(0.001 * static_cast<double>(r));
+      rec.columns[0].push_back(static_cast<double>(r));
+    }
+    std::size_t k = 0;
+    const Recording out = DecimateRows(rec, 300, &k);
+    INFO(rows);
+    CHECK(k == (rows + 299) / 300);
+    CHECK(out.rows() <= 301);
+    CHECK(out.time.back() == rec.time.back());
+    CHECK(out.channels[0].unit == "m");
+    for (std::size_t r = 0; r + 1 < out.rows(); ++r) {
+      CHECK(out.columns[0][r] == static_cast<double>(r * k));
+    }
+  }
+  // The bound is reached: 600 rows, k = 2, rows 0, 2, ..., 598 and the last, 599.
+  std::size_t k = 0;
+  Recording rec;
+  rec.channels = {Channel{"y/a", ""}};
+  rec.columns.resize(1);
+  for (std::size_t r = 0; r < 600; ++r) {
+    rec.time.push_back(static_cast<double>(r));
+    rec.columns[0].push_back(static_cast<double>(r));
+  }
+  CHECK(DecimateRows(rec, 300, &k).rows() == 301);
+  CHECK(k == 2);
 }
 
 }  // namespace
