@@ -259,7 +259,7 @@ int BlessCommand(const GoldenArgs& args) {
   const Scenario s = LoadForTrajectory(args.target, args.overrides);
   const std::string dir = ReferencesOf(args.references_dir);
   const std::vector<std::string> engines = EnginesFor(s, args.engine);
-  fmt::print("{}: {}\n", s.name, s.source_file);
+  fmt::print("{}: {} into {}/{}/\n", s.name, s.source_file, dir, s.name);
   if (!args.overrides.empty()) {
     fmt::print("  overrides: --set {} (blessed into the reference: a plain `check` of the "
                "file no longer matches its hash)\n",

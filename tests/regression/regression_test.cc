@@ -5,6 +5,7 @@
 // half-written file.
 
 #include <catch2/catch.hpp>
+#include <cstdlib>
 #include <filesystem>
 #include <fmt/format.h>
 
@@ -518,6 +519,31 @@ TEST_CASE("DecimateRows keeps every k-th row and the last: at most max_rows + 1 
   }
   CHECK(DecimateRows(rec, 300, &k).rows() == 301);
   CHECK(k == 2);
+}
+
+TEST_CASE("LOOPBENCH_REFERENCES replaces the default references folder and is named",
+          "[regression]") {
+  const GoldenCase c = MakeCase("environment");
+  REQUIRE(setenv("LOOPBENCH_REFERENCES", c.refs.c_str(), 1) == 0);
+  const CliResult b = Cli({"bless", c.file});
+  const CliResult k = Cli({"check", c.file, "--out", c.out});
+  unsetenv("LOOPBENCH_REFERENCES");
+  INFO(b.output);
+  INFO(k.output);
+  CHECK(b.code == 0);
+  CHECK(fs::exists(c.csv()));
+  CHECK(Contains(b.output, "into " + c.refs + "/cli_lti/"));
+  CHECK(k.code == 0);
+  CHECK(Contains(k.output, "against " + c.refs + "/cli_lti/"));
+  // --references wins over the variable.
+  const GoldenCase other = MakeCase("environment_other");
+  REQUIRE(setenv("LOOPBENCH_REFERENCES", c.refs.c_str(), 1) == 0);
+  const CliResult o = Bless(other);
+  unsetenv("LOOPBENCH_REFERENCES");
+  CHECK(o.code == 0);
+  CHECK(fs::exists(other.csv()));
+  const CliResult help = Cli({"check", "--help"});
+  CHECK(Contains(help.output, "LOOPBENCH_REFERENCES"));
 }
 
 }  // namespace
