@@ -72,6 +72,12 @@ void ReadFolderSummary(const std::string& folder, CheckTarget* t) {
   }
   t->has_summary = true;
   t->summary_status = j["status"].get<std::string>();
+  if (t->summary_status != "ok" && t->summary_status != "failed_checks" &&
+      t->summary_status != "diverged") {
+    throw ConfigError(fmt::format("{}: \"status\": \"{}\" is not one `loopbench run` writes "
+                                  "(allowed: ok, failed_checks, diverged)",
+                                  path, t->summary_status));
+  }
   if (t->summary_status == "diverged") {
     if (!j.contains("diverged_at") || !j["diverged_at"].is_number()) {
       throw ConfigError(path + ": status \"diverged\" without a number \"diverged_at\" (s)");

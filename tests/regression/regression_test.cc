@@ -136,7 +136,7 @@ TEST_CASE("bless writes the reference pair and check passes on the same behaviou
   CHECK(f.code == 0);
 }
 
-TEST_CASE("bless decimates to at most kMaxReferenceRows rows and keeps the last one",
+TEST_CASE("bless keeps every k-th row, k = ceil(rows / kMaxReferenceRows), and the last one",
           "[regression]") {
   const GoldenCase c = MakeCase("decimation");
   // 10 s at a 2 ms recording period: 5001 rows, every 17th kept (k = ceil(5001/300)) + the last.
@@ -336,6 +336,9 @@ TEST_CASE("check of a run folder reads summary.json: a shorter run is a range er
   WriteText(div_run + "/summary.json", "{ \"status\": ");
   CheckExit2(Cli({"check", div_run, "--references", c.refs, "--out", c.out}),
              {div_run + "/summary.json", "not valid JSON"});
+  WriteText(div_run + "/summary.json", "{ \"status\": \"fine\" }");
+  CheckExit2(Cli({"check", div_run, "--references", c.refs, "--out", c.out}),
+             {div_run + "/summary.json", "\"fine\"", "allowed: ok, failed_checks, diverged"});
 }
 
 TEST_CASE("check refuses --set with a run folder", "[regression]") {
