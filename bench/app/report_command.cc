@@ -278,7 +278,7 @@ std::string TomlText(const toml::node& n) {
   return "?";  // dates and times: no controller parameter is one
 }
 
-/// The [controller] of a run folder's scenario.toml in one line: "type, period P s: k = v, ..."; ""
+/// The [controller] of a run folder's scenario.toml in one line: "type every P s: k = v, ..."; ""
 /// if the file or the section is missing or does not parse.
 std::string ControllerLine(const fs::path& scenario_toml) {
   if (!fs::exists(scenario_toml)) return "";
@@ -295,8 +295,13 @@ std::string ControllerLine(const fs::path& scenario_toml) {
   line += period > 0 ? " every " + Fmt(period) + " s" : " every physics step";
   std::string params;
   if (const toml::table* p = (*c)["params"].as_table())
-    for (const auto& [k, v] : *p)
-      params += (params.empty() ? "" : ", ") + std::string(k.str()) + " = " + TomlText(v);
+    for (const auto& [k, v] : *p) {
+      // Compact: a one-element array (one loop) as its element; an empty one left out.
+      const toml::array* a = v.as_array();
+      if (a && a->empty()) continue;
+      params += (params.empty() ? "" : ", ") + std::string(k.str()) + " = " +
+                TomlText(a && a->size() == 1 ? *a->get(0) : v);
+    }
   return params.empty() ? line : line + ": " + params;
 }
 

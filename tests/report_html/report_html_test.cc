@@ -158,7 +158,7 @@ tune = "given"
 controller = "stiff.toml"
 [[axes]]
 key = 'references."r/cart/position".final'
-values = [0.02, 0.04]
+values = [0.04, 0.02]
 title = "Step"
 )");
   const Cli study = Loopbench(
@@ -288,6 +288,95 @@ TEST_CASE("report: a metrics study's page in headless Chromium", "[report_html]"
   CHECK(ink > 0.02);
   CHECK(colours > 50);
 
+  // The plots in the study's condition order (0.04 before 0.02, as the axis lists them, not by
+  // name), per condition the response x before the command u.
+  {
+    std::vector<std::string> conditions;
+    for (const json& run : j["runs"])
+      if (std::find(conditions.begin(), conditions.end(), run["condition"]) == conditions.end())
+        conditions.push_back(run["condition"]);
+    REQUIRE(conditions.size() == 2);
+    REQUIRE(conditions[0] > conditions[1]);  // the study's order is not the alphabetical one
+    std::vector<std::string> expected, shown;
+    for (const std::string& c : conditions)
+      for (const std::string& ch : {"x_cart_position", "u_cart_force"})
+        expected.push_back(c + "__" + ch);
+    const std::regex caption_re("<figcaption>([^ <]+) \\(<a href=\"plots/");
+    for (auto it = std::sregex_iterator(dom.begin(), dom.end(), caption_re);
+         it != std::sregex_iterator(); ++it)
+      shown.push_back((*it)[1]);
+    CHECK(shown == expected);
+  }
+  // The bars in the colours of the response plots: each controller's legend colour in the bar
+  // charts is its trace colour in the study's plots (the non-grey strokes of the plot SVG, in
+  // the order drawn = the [[controllers]] order).
+  {
+    std::vector<std::string> plot_colours;
+    const std::string plot = Slurp(
+        study / "plots" / (j["runs"][0]["condition"].get<std::string>() + "__x_cart_position.svg"));
+    const std::regex stroke_re("stroke:rgb\\(([0-9.]+)%,([0-9.]+)%,([0-9.]+)%\\)");
+    for (auto it = std::sregex_iterator(plot.begin(), plot.end(), stroke_re);
+         it != std::sregex_iterator(); ++it) {
+      double c[3];
+      for (int i = 0; i < 3; ++i) c[i] = std::stod((*it)[i + 1]);
+      if (std::max({c[0], c[1], c[2]}) - std::min({c[0], c[1], c[2]}) < 5) continue;  // grey
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "#%02x%02x%02x", static_cast<int>(std::lround(c[0] * 2.55)),
+                    static_cast<int>(std::lround(c[1] * 2.55)),
+                    static_cast<int>(std::lround(c[2] * 2.55)));
+      if (std::find(plot_colours.begin(), plot_colours.end(), hex) == plot_colours.end())
+        plot_colours.push_back(hex);
+    }
+    REQUIRE(plot_colours.size() == 2);  // own, stiff
+    const std::regex legend_re(
+        "width=\"12\" height=\"12\" "
+        "fill=\"(#[0-9a-f]{6})\"(?:/>|></rect>)<text[^>]*>([^<]+)</text>");
+    size_t legends = 0;
+    for (auto it = std::sregex_iterator(dom.begin(), dom.end(), legend_re);
+         it != std::sregex_iterator(); ++it, ++legends) {
+      const std::string label = (*it)[2];
+      INFO(label);
+      CHECK((*it)[1] == plot_colours.at(label == "own" ? 0 : 1));
+    }
+    CHECK(legends == 2 * j["metrics"].size());
+  }
+  // Value labels: 3 significant digits; a negative bar's label below its end, inside the axes.
+  {
+    const std::regex value_re(
+        "<text class=\"value\" x=\"[^\"]+\" y=\"([^\"]+)\"[^>]*>([^<]+)</text>");
+    size_t values = 0;
+    for (auto it = std::sregex_iterator(dom.begin(), dom.end(), value_re);
+         it != std::sregex_iterator(); ++it, ++values) {
+      const std::string v = (*it)[2];
+      INFO(v);
+      size_t digits = 0;
+      for (char ch : v.substr(0, v.find('e')))
+        digits += std::isdigit(static_cast<unsigned char>(ch)) != 0;
+      const std::string lead = v.substr(0, v.find_first_of("123456789"));
+      CHECK(digits - std::count(lead.begin(), lead.end(), '0') <= 3);
+      const double y = std::stod((*it)[1]);
+      CHECK(y > 30);   // below the title (baseline 18)
+      CHECK(y < 250);  // above the group names (the axes end at 250)
+    }
+    CHECK(values == runs * j["metrics"].size());
+  }
+  // Controllers: one "given:", the scenario controller's type and parameters from the runs'
+  // scenario.toml.
+  {
+    const std::regex ctrl_re("<tr><td>(own|stiff)</td><td>([^<]*)</td></tr>");
+    std::map<std::string, std::string> how;
+    for (auto it = std::sregex_iterator(dom.begin(), dom.end(), ctrl_re);
+         it != std::sregex_iterator(); ++it)
+      how[(*it)[1]] = (*it)[2];
+    REQUIRE(how.size() == 2);
+    CHECK(Count(how["stiff"], "given:") == 1);
+    CHECK(how["stiff"].find("pid") != std::string::npos);
+    // mass_spring_pid_step.toml: pid, period 1e-3 s, k = 400, ti = 0.5 s, td = 0.05 s.
+    CHECK(how["own"].find("pid every 0.001 s: ") != std::string::npos);
+    for (const std::string p : {"k = 400,", "ti = 0.5,", "td = 0.05,"})
+      CHECK(how["own"].find(p) != std::string::npos);
+  }
+
   // report.md: the same rows, the best value in bold, the videos linked.
   const std::string md = Slurp(study / "report.md");
   CHECK(Count(md, "\n| short__0.0") == runs);
@@ -335,16 +424,57 @@ TEST_CASE("report: step and sweep layouts, a run folder and a parity folder", "[
        it != std::sregex_iterator(); ++it)
     CHECK((*it)[1].str().find("best") == std::string::npos);
 
-  const Cli run = Loopbench(
-      "run '" + kPidStep + "' --engine all --set duration=1.0 --out '" + out + "/run'", dir);
+  const Cli run = Loopbench("run '" + kPidStep +
+                                "' --engine all --render --set duration=1.0 --set "
+                                "'render.size=[320,240]' --set render.fps=10 --out '" +
+                                out + "/run'",
+                            dir);
   INFO(run.out);
   REQUIRE(run.code == 0);
   const fs::path parity = dir / "out/run/mass_spring_pid_step";
+  // A regression check below the parity folder whose scenario differs from the blessed one (a
+  // gain changed in the 7th digit): its warning shows in the parity report.
+  const Cli nested = Loopbench("check '" + kPidStep +
+                                   "' --engine ode --set controller.params.k=400.0000004 --out '" +
+                                   (parity / "ode").string() + "'",
+                               dir);
+  INFO(nested.out);
+  REQUIRE((nested.code == 0 || nested.code == 1));
+  const json nj = json::parse(Slurp(parity / "ode/mass_spring_pid_step/regression.json"));
+  const json& warnings = nj["engines"]["ode"]["warnings"];
+  REQUIRE(warnings.size() >= 1);  // the scenario hash differs from the blessed one
   REQUIRE(Loopbench("report '" + parity.string() + "'", dir).code == 0);
   const std::string ph = Slurp(parity / "report.html");
-  CHECK(Count(ph, "<tr class=\"run") == 2);  // bullet and ode against the reference
+  // Every engine run folder has a row, an engine entry and its video: the reference engine (the
+  // parity baseline, not in parity.json's engines) as well as bullet and ode.
+  std::vector<std::string> engine_runs;
+  size_t run_videos = 0;
+  for (const auto& e : fs::directory_iterator(parity))
+    if (fs::exists(e.path() / "summary.json")) {
+      engine_runs.push_back(e.path().filename().string());
+      run_videos += fs::exists(e.path() / "video.mp4");
+    }
+  REQUIRE(engine_runs.size() == 3);
+  REQUIRE(run_videos == 3);
+  const json pj = json::parse(Slurp(parity / "parity.json"));
+  CHECK(Count(ph, "<tr class=\"run") == engine_runs.size());
+  for (const std::string& e : engine_runs) {
+    INFO(e);
+    const std::string label = pj["engines"].contains(e) ? e : e + " (parity baseline)";
+    CHECK(ph.find("<tr class=\"run\"><td>run</td><td>" + label + "</td>") != std::string::npos);
+    CHECK(ph.find("src=\"" + e + "/video.mp4\"") != std::string::npos);
+  }
+  const size_t engines_at = ph.find("<dt>Engines</dt><dd>");
+  REQUIRE(engines_at != std::string::npos);
+  CHECK(Count(ph.substr(engines_at, ph.find("</dd>", engines_at) - engines_at), "<br>") ==
+        engine_runs.size());
+  CHECK(Count(ph, "<video") == run_videos + fs::exists(parity / "parity.mp4"));
   CHECK(ph.find("parity bullet: passed") != std::string::npos);
   CHECK(ph.find("parity ode: passed") != std::string::npos);
+  for (const json& w : warnings)
+    CHECK(ph.find("<li>warning ode: " + w.get<std::string>() + "</li>") != std::string::npos);
+  CHECK(ph.find(", " + std::to_string(warnings.size()) + " warning") <
+        ph.find("</p>", ph.find("<p class=\"outcome")));
   REQUIRE(Loopbench("report '" + (parity / "bullet").string() + "'", dir).code == 0);
   const std::string rh = Slurp(parity / "bullet/report.html");
   CHECK(Count(rh, "<tr class=\"run") == 1);
@@ -433,8 +563,16 @@ TEST_CASE("report: a regression folder with failing channels, a run's own regres
   CHECK(Count(dom, "<svg") == svg_files);
   const size_t outcome_at = dom.find("<p class=\"outcome bad\">verdicts: ");
   REQUIRE(outcome_at != std::string::npos);
-  CHECK(dom.find("regression FAILED (mass_spring_pid_step ode)", outcome_at) <
-        dom.find("</p>", outcome_at));
+  // The outcome counts the warnings of regression.json (the scenario changed: --set).
+  const size_t nw = g["engines"]["ode"]["warnings"].size();
+  CHECK(nw >= 1);
+  CHECK(dom.find("regression FAILED (mass_spring_pid_step ode, " + std::to_string(nw) + " warning",
+                 outcome_at) < dom.find("</p>", outcome_at));
+  for (const json& w : g["engines"]["ode"]["warnings"])
+    CHECK(dom.find("<li>warning ode: " + w.get<std::string>() + "</li>") != std::string::npos);
+  // A stored reference: the page says so.
+  CHECK(dom.find("Regression: mass_spring_pid_step against its stored references") !=
+        std::string::npos);
   CHECK(dom.find("regression mass_spring_pid_step ode: FAILED: " + std::to_string(failing.size()) +
                  " of " + std::to_string(failing.size() + passing.size()) + " channels outside") !=
         std::string::npos);
@@ -459,8 +597,69 @@ TEST_CASE("report: a regression folder with failing channels, a run's own regres
   REQUIRE(fs::exists(run_dir / "mass_spring_pid_step/regression.json"));
   REQUIRE(Loopbench("report '" + run_dir.string() + "'", dir).code == 0);
   const std::string rh = Slurp(run_dir / "report.html");
+  // Its warnings (regression.json's), counted in the outcome and listed.
+  const json sj = json::parse(Slurp(run_dir / "mass_spring_pid_step/regression.json"));
+  const size_t sw = sj["engines"]["ode"]["warnings"].size();
   CHECK(rh.find("<p class=\"outcome good\">verdicts: 1 of 1 runs ok; regression passed (1 engine "
-                "check)</p>") != std::string::npos);
+                "check" +
+                (sw == 0 ? std::string()
+                         : ", " + std::to_string(sw) + " warning" + (sw == 1 ? "" : "s")) +
+                ")</p>") != std::string::npos);
+  for (const json& w : sj["engines"]["ode"]["warnings"])
+    CHECK(rh.find("<li>warning ode: " + w.get<std::string>() + "</li>") != std::string::npos);
+
+  // check --against an external CSV (the run's own position in mm, every 10th sample): the
+  // report says external, never "stored reference", and describes the file, its hash, the map
+  // with its scale and the compared range as regression.json has them.
+  {
+    std::ifstream sig(run_dir / "signals.csv");
+    std::string line;
+    REQUIRE(std::getline(sig, line));
+    std::vector<std::string> header;
+    std::stringstream hs(line);
+    for (std::string h; std::getline(hs, h, ',');) header.push_back(h);
+    const auto column = [&](const std::string& name) {
+      for (size_t i = 0; i < header.size(); ++i)
+        if (header[i] == name || header[i] == "\"" + name + "\"") return i;
+      FAIL("no column " << name << " in signals.csv");
+      return size_t{0};
+    };
+    const size_t tc = column("time"), xc = column("x/cart/position");
+    std::ostringstream ext;
+    ext << "t,pos_mm\n";
+    for (size_t k = 0; std::getline(sig, line); ++k) {
+      if (k % 10) continue;
+      std::vector<std::string> cells;
+      std::stringstream ls(line);
+      for (std::string c; std::getline(ls, c, ',');) cells.push_back(c);
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%s,%.12g\n", cells.at(tc).c_str(),
+                    std::stod(cells.at(xc)) * 1000);
+      ext << buf;
+    }
+    Write(dir / "ext.csv", ext.str());
+  }
+  const Cli against =
+      Loopbench("check '" + run_dir.string() + "' --against '" + (dir / "ext.csv").string() +
+                    "' --map 'x/cart/position=pos_mm*0.001' --time-column t "
+                    "--out '" +
+                    (dir / "ext").string() + "'",
+                dir);
+  INFO(against.out);
+  REQUIRE(against.code == 0);
+  const fs::path ext_folder = dir / "ext/mass_spring_pid_step";
+  const json xj = json::parse(Slurp(ext_folder / "regression.json"));
+  REQUIRE(xj["reference_kind"] == "external");
+  REQUIRE(Loopbench("report '" + ext_folder.string() + "'", dir).code == 0);
+  const std::string xh = Slurp(ext_folder / "report.html");
+  CHECK(xh.find("stored reference") == std::string::npos);
+  CHECK(xh.find("Regression: mass_spring_pid_step against an external reference") !=
+        std::string::npos);
+  const json& xe = xj["engines"]["ode"]["external"];
+  CHECK(xh.find((dir / "ext.csv").string() + " (FNV-1a " + xe["csv_hash"].get<std::string>()) !=
+        std::string::npos);
+  CHECK(xh.find("map x/cart/position = 0.001 \u00d7 pos_mm;") != std::string::npos);
+  CHECK(xh.find("interpolation: " + xe["interpolation"].get<std::string>()) != std::string::npos);
   CHECK(rh.find("regression mass_spring_pid_step ode: passed") != std::string::npos);
   CHECK(Count(rh, "<tr class=\"channel pass\">") == passing.size() + failing.size());
 
