@@ -4,6 +4,7 @@
 // "Reports".
 
 #include <sys/stat.h>
+#include <toml++/toml.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -26,6 +27,7 @@
 #include "bench/core/error.h"
 #include "bench/core/version.h"
 #include "bench/study/study.h"
+#include "renders/overlay.h"
 
 namespace lb {
 namespace {
@@ -73,6 +75,9 @@ struct RegressionEngine {
   std::string engine;
   bool passed = false, diverged = false;
   std::string reference;  ///< The reference CSV and what its sidecar says.
+  /// An external reference (`check --against`): its file, hash, channel map (scales), time column,
+  /// scale and offset, interpolation, ranges compared and whether partial; "" = stored.
+  std::string external;
   std::vector<std::string> warnings;
   std::vector<RegressionChannel> channels;
 };
@@ -82,8 +87,17 @@ struct Regression {
   std::string file;  ///< Relative to the reported folder.
   std::string scenario;
   bool passed = false;
+  /// regression.json's reference_kind: "stored" (the blessed references under bench/references) or
+  /// "external" (a CSV given to `check --against`).
+  std::string reference_kind = "stored";
   std::vector<RegressionEngine> engines;
 };
+
+/// "against its stored references" / "against an external reference" for headings.
+std::string AgainstText(const Regression& g) {
+  return g.reference_kind == "external" ? "against an external reference"
+                                        : "against its stored references";
+}
 
 /// Everything the page shows, read from the folder.
 struct Report {
@@ -102,6 +116,9 @@ struct Report {
   std::optional<bool> parity_passed;    ///< A parity folder's verdict.
   std::optional<bool> study_passed;     ///< study.json's `passed`.
   std::vector<Regression> regressions;  ///< Every regression.json found (ReadRegressions).
+  /// The labels in the order of the study's palette: [[controllers]] (step, metrics) or [[cases]]
+  /// (sweep); label i is drawn in PaletteColor(i), as in the study's plots.
+  std::vector<std::string> colour_order;
   std::vector<std::pair<std::string, std::string>> svgs;    ///< caption, file (relative).
   std::vector<std::pair<std::string, std::string>> videos;  ///< caption, file (relative).
 };
@@ -207,23 +224,120 @@ std::vector<fs::path> Sorted(const fs::path& dir, const std::string& ext) {
   return out;
 }
 
-/// A study's plots `<condition>__<role>_<element>_<quantity>` in the order a reader looks at
-/// them: per condition the responses first (y, x, then r), the commands (u), disturbances (w),
-/// controller internals (c) last; anything else after them, by name.
-std::vector<fs::path> ResponsesFirst(std::vector<fs::path> plots) {
-  const auto key = [](const fs::path& p) {
+/// A study's plots `<condition>__<role>_<element>_<quantity>` in the order a reader looks at them:
+/// the conditions in the study's order (`conditions`, as study.json's runs list them; a condition
+/// not in it after them, by name), per condition the responses first (y, x, then r), the commands
+/// (u), disturbances (w), controller internals (c) last; anything else after them, by name.
+std::vector<fs::path> ResponsesFirst(std::vector<fs::path> plots,
+                                     const std::vector<std::string>& conditions) {
+  const auto key = [&](const fs::path& p) {
     const std::string stem = p.stem().string();
-    const size_t sep = stem.find("__");
-    const std::string condition = sep == std::string::npos ? "" : stem.substr(0, sep);
-    const std::string channel = sep == std::string::npos ? stem : stem.substr(sep + 2);
+    // A condition id may hold "__" itself (a case and axis values): the longest known condition the
+    // name starts with, else the name up to its last "__".
+    std::string condition, channel;
+    for (const std::string& c : conditions)
+      if (c.size() > condition.size() &&
+          (stem == c || (stem.rfind(c + "__", 0) == 0 && stem.size() > c.size() + 2)))
+        condition = c;
+    if (!condition.empty()) {
+      channel = stem.size() > condition.size() ? stem.substr(condition.size() + 2) : "";
+    } else {
+      const size_t sep = stem.rfind("__");
+      condition = sep == std::string::npos ? "" : stem.substr(0, sep);
+      channel = sep == std::string::npos ? stem : stem.substr(sep + 2);
+    }
+    const size_t place =
+        std::find(conditions.begin(), conditions.end(), condition) - conditions.begin();
     static const std::string kRoles = "yxruwc";
     size_t rank = kRoles.size();
     if (channel.size() > 1 && channel[1] == '_') rank = std::min(kRoles.find(channel[0]), rank);
-    return std::make_tuple(condition, rank, stem);
+    return std::make_tuple(place, condition, rank, stem);
   };
   std::stable_sort(plots.begin(), plots.end(),
                    [&](const fs::path& a, const fs::path& b) { return key(a) < key(b); });
   return plots;
+}
+
+/// A TOML value in one line: numbers as Fmt, strings bare, arrays [a, b], tables {k = v, ...}.
+std::string TomlText(const toml::node& n) {
+  if (const auto* v = n.as_floating_point()) return Fmt(v->get());
+  if (const auto* v = n.as_integer()) return std::to_string(v->get());
+  if (const auto* v = n.as_boolean()) return v->get() ? "true" : "false";
+  if (const auto* v = n.as_string()) return v->get();
+  if (const auto* a = n.as_array()) {
+    std::string t;
+    for (const toml::node& e : *a) t += (t.empty() ? "" : ", ") + TomlText(e);
+    return "[" + t + "]";
+  }
+  if (const auto* tb = n.as_table()) {
+    std::string t;
+    for (const auto& [k, v] : *tb)
+      t += (t.empty() ? "" : ", ") + std::string(k.str()) + " = " + TomlText(v);
+    return "{" + t + "}";
+  }
+  return "?";  // dates and times: no controller parameter is one
+}
+
+/// The [controller] of a run folder's scenario.toml in one line: "type every P s: k = v, ..."; ""
+/// if the file or the section is missing or does not parse.
+std::string ControllerLine(const fs::path& scenario_toml) {
+  if (!fs::exists(scenario_toml)) return "";
+  toml::table t;
+  try {
+    t = toml::parse_file(scenario_toml.string());
+  } catch (const toml::parse_error&) {
+    return "";
+  }
+  const toml::table* c = t["controller"].as_table();
+  if (!c) return "";
+  std::string line = (*c)["type"].value_or(std::string("?"));
+  const double period = (*c)["period"].value_or(0.0);  // s; 0 = every physics step
+  line += period > 0 ? " every " + Fmt(period) + " s" : " every physics step";
+  std::string params;
+  if (const toml::table* p = (*c)["params"].as_table())
+    for (const auto& [k, v] : *p) {
+      // Compact: a one-element array (one loop) as its element; an empty one left out.
+      const toml::array* a = v.as_array();
+      if (a && a->empty()) continue;
+      params += (params.empty() ? "" : ", ") + std::string(k.str()) + " = " +
+                TomlText(a && a->size() == 1 ? *a->get(0) : v);
+    }
+  return params.empty() ? line : line + ": " + params;
+}
+
+/// For a tune = "scenario" controller: its [controller] in each run's effective scenario.toml, one
+/// line when every condition has the same, else per condition.
+std::string ScenarioControllers(const fs::path& dir, const json& runs, const std::string& label) {
+  std::vector<std::pair<std::string, std::string>> lines;  // condition, controller line
+  for (const json& run : runs) {
+    if (Str(run, "controller") != label || Str(run, "folder").empty()) continue;
+    const std::string line = ControllerLine(dir / Str(run, "folder") / "scenario.toml");
+    if (!line.empty()) lines.push_back({Str(run, "condition"), line});
+  }
+  if (lines.empty()) return "controller parameters not found (no run's scenario.toml)";
+  const bool same = std::all_of(lines.begin(), lines.end(),
+                                [&](const auto& l) { return l.second == lines.front().second; });
+  if (same) return lines.front().second;
+  std::string t;
+  for (const auto& [condition, line] : lines)
+    t += (t.empty() ? "" : "; ") + condition + ": " + line;
+  return t;
+}
+
+/// "; options a, b" of a tuned controller's tune.json (the tuner options the study gave); "" if
+/// none.
+std::string TunerOptions(const fs::path& tune_json) {
+  std::ifstream in(tune_json);
+  if (!in) return "";
+  try {
+    const json t = json::parse(in);
+    std::string o;
+    for (const json& x : t.value("options", json::array()))
+      if (x.is_string()) o += (o.empty() ? "" : ", ") + x.get<std::string>();
+    return o.empty() ? "; tuner defaults (no options)" : "; options " + o;
+  } catch (const json::exception&) {
+    return "";
+  }
 }
 
 /// The engine description of a run folder's summary.json, if any.
@@ -281,9 +395,20 @@ void ReadStudy(const fs::path& dir, Report& r) {
   if (j.contains("overrides") && !j["overrides"].empty())
     r.facts.push_back({"Overrides (--set)", j["overrides"].dump()});
   if (!Str(j, "baseline").empty()) r.facts.push_back({"Baseline", Str(j, "baseline")});
+  if (layout != "sweep" && j.contains("controllers") && j["controllers"].is_array())
+    for (const json& c : j["controllers"]) r.colour_order.push_back(Str(c, "label"));
+  if (layout == "sweep" && j.contains("cases") && j["cases"].is_array())
+    for (const json& c : j["cases"]) r.colour_order.push_back(Str(c, "label"));
   if (j.contains("controllers") && j["controllers"].is_array())
     for (const json& c : j["controllers"]) {
       std::string how = Str(c, "tune") + ": " + Str(c, "summary");
+      if (Str(c, "tune") == "scenario") {
+        // The runs' effective [controller] (its type, period and parameters) says it all.
+        how = "scenario: the case scenario's own [controller]: " +
+              ScenarioControllers(dir, j["runs"], Str(c, "label"));
+      } else if (Str(c, "tune") != "given" && !Str(c, "folder").empty()) {
+        how += TunerOptions(dir / Str(c, "folder") / "tune.json");
+      }
       if (c.contains("set") && !c["set"].empty()) how += "; set " + c["set"].dump();
       if (!Str(c, "error").empty()) how += "; tuning failed: " + Str(c, "error");
       r.controllers.push_back({Str(c, "label"), how});
@@ -344,7 +469,13 @@ void ReadStudy(const fs::path& dir, Report& r) {
                                     : "Metrics per condition and controller";
   if (!Str(j, "verdicts").empty()) r.verdicts.push_back("study: " + Str(j, "verdicts"));
   if (j.contains("passed") && j["passed"].is_boolean()) r.study_passed = j["passed"].get<bool>();
-  for (const fs::path& p : ResponsesFirst(Sorted(dir / "plots", ".svg")))
+  std::vector<std::string> conditions;  // in the study's order (study.json's runs)
+  for (const json& run : j["runs"]) {
+    const std::string c = Str(run, "condition");
+    if (!c.empty() && std::find(conditions.begin(), conditions.end(), c) == conditions.end())
+      conditions.push_back(c);
+  }
+  for (const fs::path& p : ResponsesFirst(Sorted(dir / "plots", ".svg"), conditions))
     r.svgs.push_back({p.stem().string(), "plots/" + p.filename().string()});
   for (const fs::path& p : Sorted(dir / "videos", ".mp4"))
     r.videos.push_back({p.stem().string(), "videos/" + p.filename().string()});
@@ -406,6 +537,9 @@ void ReadRun(const fs::path& dir, Report& r) {
   AddRunMedia(dir, "", "run", r);
 }
 
+/// A parity folder: parity.json (the compared engines' verdicts) and one run folder per engine run,
+/// the reference engine's among them (the parity baseline, not in parity.json's engines). Every run
+/// folder gets a row, an engine entry and its media; the baseline's first.
 void ReadParity(const fs::path& dir, Report& r) {
   const json p = ReadJsonFile(dir / "parity.json", "the engines' parity, written by loopbench run");
   r.kind = "parity";
@@ -415,25 +549,41 @@ void ReadParity(const fs::path& dir, Report& r) {
   r.facts.push_back({"Scenario", Str(p, "scenario")});
   if (auto t = Num(p, "tolerance")) r.facts.push_back({"Parity tolerance", Fmt(*t)});
   const json engines = p.value("engines", json::object());
+  std::vector<std::string> compared;
   for (auto it = engines.begin(); it != engines.end(); ++it) {
     const std::string name = it.key();
     const json& e = it.value();
     if (!e.is_object()) continue;
+    compared.push_back(name);
     std::string failed;
     const json channels = e.contains("channels") ? e["channels"] : json::object();
     for (auto ct = channels.begin(); ct != channels.end(); ++ct) {
       const std::string ch = ct.key();
       const json& c = ct.value();
       if (c.is_object() && !c.value("passed", true))
-        if (!c.value("passed", true))
-          failed += (failed.empty() ? "" : ", ") + ch + " (max excursion " +
-                    Fmt(Num(c, "max_excursion").value_or(NAN)) + " > " +
-                    Fmt(Num(c, "tolerance").value_or(NAN)) + " " + Str(c, "unit") + ")";
+        failed += (failed.empty() ? "" : ", ") + ch + " (max excursion " +
+                  Fmt(Num(c, "max_excursion").value_or(NAN)) + " > " +
+                  Fmt(Num(c, "tolerance").value_or(NAN)) + " " + Str(c, "unit") + ")";
     }
     r.verdicts.push_back("parity " + name + ": " +
                          (e.value("passed", false) ? "passed" : "FAILED: " + failed));
-    if (fs::exists(dir / name / "summary.json")) AddSummaryRow(dir / name, name, name, r);
   }
+  // The run folders: the baselines (run, not compared) first, then the compared engines.
+  std::vector<std::string> baselines;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_directory() && fs::exists(e.path() / "summary.json")) {
+      const std::string name = e.path().filename().string();
+      if (std::find(compared.begin(), compared.end(), name) == compared.end())
+        baselines.push_back(name);
+    }
+  std::sort(baselines.begin(), baselines.end());
+  for (const std::string& name : baselines) {
+    AddSummaryRow(dir / name, name, name + " (parity baseline)", r);
+    r.facts.push_back({"Parity baseline", name + ": every other engine is compared with its run"});
+  }
+  for (const std::string& name : compared)
+    if (fs::exists(dir / name / "summary.json")) AddSummaryRow(dir / name, name, name, r);
   r.parity_passed = p.value("passed", false);
   r.verdicts.push_back(std::string("parity: ") + (*r.parity_passed ? "passed" : "FAILED"));
   FillSummaryValues(dir, r);
@@ -445,6 +595,38 @@ void ReadParity(const fs::path& dir, Report& r) {
 }
 
 // ---- Regression verdicts (regression.json of `loopbench check`) -------------------------
+
+/// Two numbers of a [begin, end] array as "begin .. end s"; "?" if absent.
+std::string RangeText(const json& e, const char* key) {
+  auto it = e.find(key);
+  if (it == e.end() || !it->is_array() || it->size() != 2 || !(*it)[0].is_number() ||
+      !(*it)[1].is_number())
+    return "?";
+  return Fmt((*it)[0].get<double>()) + " .. " + Fmt((*it)[1].get<double>()) + " s";
+}
+
+/// One line describing regression.json's engines.<e>.external (check --against).
+std::string ExternalText(const json& x) {
+  std::string maps;
+  for (const json& m : x.value("map", json::array())) {
+    if (!m.is_object()) continue;
+    const double scale = Num(m, "scale").value_or(1.0);
+    maps += (maps.empty() ? "" : ", ") + Str(m, "channel") + " = " +
+            (scale == 1 ? "" : Fmt(scale) + " \u00d7 ") + Str(m, "column");
+  }
+  std::string t = Str(x, "file") + " (FNV-1a " + Str(x, "csv_hash");
+  if (auto n = Num(x, "rows")) t += ", " + Fmt(*n) + " rows";
+  t += "); run time = " + Str(x, "time_column") + " \u00d7 " +
+       Fmt(Num(x, "time_scale").value_or(1.0)) + " + " + Fmt(Num(x, "time_offset").value_or(0.0)) +
+       " s; map " + (maps.empty() ? "?" : maps) + "; interpolation: " + Str(x, "interpolation") +
+       "; external range " + RangeText(x, "external_range") + ", run " + RangeText(x, "run_range") +
+       ", compared " + RangeText(x, "compared_range");
+  if (auto n = Num(x, "compared_rows")) t += " (" + Fmt(*n) + " samples)";
+  if (auto n = Num(x, "rows_outside_run_range"); n && *n > 0)
+    t += "; " + Fmt(*n) + " external samples outside the run's range not compared";
+  if (x.value("partial", false)) t += "; partial (--allow-partial)";
+  return t;
+}
 
 /// Reads `base / rel` (a regression.json) strictly: a missing or corrupt file, or one without the
 /// fields check writes (passed, engines{passed, channels{passed, ...}}), is a ConfigError naming
@@ -465,6 +647,11 @@ Regression ReadRegressionFile(const fs::path& base, const fs::path& rel) {
   g.file = rel.generic_string();
   g.scenario = Str(j, "scenario");
   g.passed = j["passed"].get<bool>();
+  if (j.contains("reference_kind")) {
+    g.reference_kind = Str(j, "reference_kind");
+    if (g.reference_kind != "stored" && g.reference_kind != "external")
+      throw corrupt("reference_kind \"" + g.reference_kind + "\" is not stored or external");
+  }
   const fs::path dir = rel.parent_path();
   for (auto it = j["engines"].begin(); it != j["engines"].end(); ++it) {
     const json& e = it.value();
@@ -482,6 +669,10 @@ Regression ReadRegressionFile(const fs::path& base, const fs::path& rel) {
       re.reference += ": blessed " + Str(ri, "date") + " by loopbench " +
                       Str(ri, "loopbench_version") + " (" + Str(ri, "build_type") + "), " +
                       Str(ri, "engine_description");
+    }
+    if (e.contains("external") && e["external"].is_object()) {
+      g.reference_kind = "external";
+      re.external = ExternalText(e["external"]);
     }
     if (e.contains("warnings") && e["warnings"].is_array())
       for (const json& w : e["warnings"])
@@ -576,13 +767,19 @@ void ReadRegressionFolder(const fs::path& dir, Report& r) {
   r.loopbench_version = Str(j, "loopbench_version");
   r.written = FileDateUtc(dir / "regression.json");
   r.facts.push_back({"Scenario", g.scenario});
-  r.facts.push_back({"Compared",
-                     "every stored channel of each engine's run with the engine's "
-                     "stored reference, by the csv-compare tube (README "
-                     "\"Regression\")"});
+  r.facts.push_back(
+      {"Compared", g.reference_kind == "external"
+                       ? "the mapped channels of each engine's run with an external reference "
+                         "CSV (`loopbench check --against`), by the csv-compare tube (README "
+                         "\"Regression\")"
+                       : "every stored channel of each engine's run with the engine's stored "
+                         "reference, by the csv-compare tube (README \"Regression\")"});
   for (const RegressionEngine& e : g.engines) {
-    r.facts.push_back({"Reference " + e.engine, e.reference});
-    for (const std::string& w : e.warnings) r.facts.push_back({"Warning " + e.engine, w});
+    if (e.external.empty()) {
+      r.facts.push_back({"Reference " + e.engine, e.reference});
+    } else {
+      r.facts.push_back({"External reference " + e.engine, e.external});
+    }
     r.engines.insert(e.engine);
   }
   AddRegressionVerdicts(g, r);
@@ -645,8 +842,31 @@ bool Flagged(const Row& row) { return row.status != "ok"; }
 
 // ---- SVG ---------------------------------------------------------------------------------
 
-const char* const kColours[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e",
-                                "#9467bd", "#8c564b", "#e377c2", "#17becf"};
+/// PaletteColor(index) (the study plots' palette, renders/overlay.h) as "#rrggbb".
+std::string PaletteHex(int index) {
+  const Rgba c = PaletteColor(index);
+  const auto byte = [](float v) {
+    return static_cast<int>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255));
+  };
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "#%02x%02x%02x", byte(c.r), byte(c.g), byte(c.b));
+  return buf;
+}
+
+/// The palette index of bar label `labels[k]`: its place in the study's colour order (the
+/// controller's or case's colour in the study's plots), else after them.
+int ColourIndex(const Report& r, const std::vector<std::string>& labels, size_t k) {
+  const auto it = std::find(r.colour_order.begin(), r.colour_order.end(), labels[k]);
+  if (it != r.colour_order.end()) return static_cast<int>(it - r.colour_order.begin());
+  return static_cast<int>(r.colour_order.size() + k);
+}
+
+/// A bar's value label: 3 significant digits.
+std::string Short(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
 
 /// The study's SVG text without its XML prolog, its ids prefixed with `prefix` (and the
 /// references to them), sized by the page's CSS.
@@ -682,7 +902,8 @@ std::vector<double> Ticks(double lo, double hi) {
 /// row's status is not ok.
 std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& groups,
                      const std::vector<std::string>& labels) {
-  const double W = 640, H = 300, left = 70, right = 10, top = 30, bottom = 60;
+  // The top margin holds the title (baseline 18) and the labels of the tallest bars.
+  const double W = 640, H = 310, left = 70, right = 10, top = 44, bottom = 60;
   double lo = 0, hi = 0;
   for (const Row& row : r.rows)
     if (row.values[c] && std::isfinite(*row.values[c])) {
@@ -693,6 +914,13 @@ std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& 
   const std::vector<double> ticks = Ticks(lo, hi);
   lo = std::min(lo, ticks.front());
   hi = std::max(hi, ticks.back());
+  // Room below the lowest negative bar for its label, inside the plot area: the bar's end at least
+  // kBelow px above the bottom of the axes.
+  const double kBelow = 14, plot_h = H - top - bottom, f = kBelow / plot_h;
+  double lowest = 0;
+  for (const Row& row : r.rows)
+    if (row.values[c] && std::isfinite(*row.values[c])) lowest = std::min(lowest, *row.values[c]);
+  if (lowest < 0) lo = std::min(lo, (lowest - f * hi) / (1 - f));
   auto y = [&](double v) { return top + (hi - v) / (hi - lo) * (H - top - bottom); };
   const Column& col = r.columns[c];
   const std::string axis = col.label + (col.unit.empty() ? "" : " (" + col.unit + ")");
@@ -725,13 +953,14 @@ std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& 
       }
       const double y0 = y(std::max(0.0, *v)), y1 = y(std::min(0.0, *v));
       o << "<rect x=\"" << x << "\" y=\"" << y0 << "\" width=\"" << bw * 0.9 << "\" height=\""
-        << std::max(0.5, y1 - y0) << "\" fill=\"" << kColours[k % 8] << "\""
+        << std::max(0.5, y1 - y0) << "\" fill=\"" << PaletteHex(ColourIndex(r, labels, k)) << "\""
         << (Flagged(row) ? " fill-opacity=\"0.35\" stroke=\"#000\" stroke-dasharray=\"3 2\"" : "")
         << "><title>"
         << Esc(row.group + ", " + row.label + ": " + Fmt(*v) + " " + col.unit +
                (Flagged(row) ? " (" + row.status + ")" : ""))
-        << "</title></rect><text x=\"" << x + bw * 0.45 << "\" y=\"" << (*v >= 0 ? y0 - 3 : y1 + 11)
-        << "\" text-anchor=\"middle\" font-size=\"10\">" << Fmt(*v) << "</text>";
+        << "</title></rect><text class=\"value\" x=\"" << x + bw * 0.45 << "\" y=\""
+        << (*v >= 0 ? y0 - 3 : y1 + 11) << "\" text-anchor=\"middle\" font-size=\"10\">"
+        << Short(*v) << "</text>";
     }
     o << "<text x=\"" << left + g * gw + gw / 2 << "\" y=\"" << H - bottom + 16
       << "\" text-anchor=\"middle\" font-size=\"11\">" << Esc(groups[g]) << "</text>\n";
@@ -743,7 +972,7 @@ std::string BarChart(const Report& r, size_t c, const std::vector<std::string>& 
   for (size_t k = 0; k < labels.size(); ++k) {
     const double lx = left + k * 110;
     o << "<rect x=\"" << lx << "\" y=\"" << H - 22 << "\" width=\"12\" height=\"12\" fill=\""
-      << kColours[k % 8] << "\"/><text x=\"" << lx + 16 << "\" y=\"" << H - 12
+      << PaletteHex(ColourIndex(r, labels, k)) << "\"/><text x=\"" << lx + 16 << "\" y=\"" << H - 12
       << "\" font-size=\"11\">" << Esc(labels[k]) << "</text>";
   }
   o << "\n</svg>";
@@ -800,19 +1029,23 @@ std::string OutcomeLine(const Report& r) {
   if (r.parity_passed) parts.push_back(*r.parity_passed ? "parity passed" : "parity FAILED");
   if (!r.regressions.empty()) {
     std::vector<std::string> failed;
-    size_t engines = 0;
+    size_t engines = 0, warnings = 0;
     for (const Regression& g : r.regressions)
       for (const RegressionEngine& e : g.engines) {
         ++engines;
+        warnings += e.warnings.size();
         if (!e.passed) failed.push_back(g.scenario + " " + e.engine);
       }
+    const std::string warned =
+        warnings == 0 ? ""
+                      : ", " + std::to_string(warnings) + " warning" + (warnings == 1 ? "" : "s");
     if (failed.empty()) {
       parts.push_back("regression passed (" + std::to_string(engines) + " engine check" +
-                      (engines == 1 ? "" : "s") + ")");
+                      (engines == 1 ? "" : "s") + warned + ")");
     } else {
       std::string f;
       for (const std::string& x : failed) f += (f.empty() ? "" : ", ") + x;
-      parts.push_back("regression FAILED (" + f + ")");
+      parts.push_back("regression FAILED (" + f + warned + ")");
     }
   }
   if (r.study_passed)
@@ -901,9 +1134,23 @@ std::string Html(const Report& r, const fs::path& folder, const fs::path& out_di
     o << "</tbody>\n</table></div>\n";
   }
   for (const Regression& g : r.regressions) {
-    o << "<h2>Regression: " << Esc(g.scenario) << " against its stored references</h2>\n<p>"
+    o << "<h2>Regression: " << Esc(g.scenario) << " " << AgainstText(g) << "</h2>\n<p>"
       << Esc(g.file) << ": " << (g.passed ? "every channel inside its tube" : "FAILED")
-      << ".</p>\n<table "
+      << ".</p>\n";
+    for (const RegressionEngine& e : g.engines)
+      if (!e.external.empty() && r.kind != "regression")  // else under "What was compared"
+        o << "<p class=\"external\">External reference of " << Esc(e.engine) << ": "
+          << Esc(e.external) << "</p>\n";
+    bool any_warning = false;
+    for (const RegressionEngine& e : g.engines) any_warning |= !e.warnings.empty();
+    if (any_warning) {
+      o << "<ul class=\"warnings\">\n";
+      for (const RegressionEngine& e : g.engines)
+        for (const std::string& w : e.warnings)
+          o << "<li>warning " << Esc(e.engine) << ": " << Esc(w) << "</li>\n";
+      o << "</ul>\n";
+    }
+    o << "<table "
          "class=\"regression\">\n<thead><tr><th>Engine</th><th>Channel</th>"
          "<th>Verdict</th><th>Tube</th><th>Max excursion</th><th>at t "
          "(s)</th><th>Max "
@@ -1010,9 +1257,15 @@ std::string Markdown(const Report& r, const fs::path& folder, const fs::path& ou
     o << "\n";
   }
   for (const Regression& g : r.regressions) {
-    o << "## Regression: " << g.scenario << " against its stored references\n\n"
-      << g.file << ": " << (g.passed ? "every channel inside its tube" : "FAILED")
-      << ".\n\n| Engine | Channel | Verdict | Tube | Max excursion | at t (s) "
+    o << "## Regression: " << g.scenario << " " << AgainstText(g) << "\n\n"
+      << g.file << ": " << (g.passed ? "every channel inside its tube" : "FAILED") << ".\n\n";
+    for (const RegressionEngine& e : g.engines)
+      if (!e.external.empty() && r.kind != "regression")
+        o << "External reference of " << e.engine << ": " << e.external << "\n\n";
+    for (const RegressionEngine& e : g.engines)
+      for (const std::string& w : e.warnings)
+        o << "- **warning** " << e.engine << ": " << w << "\n";
+    o << "\n| Engine | Channel | Verdict | Tube | Max excursion | at t (s) "
          "| Max \\|diff\\| "
          "| at t (s) |\n|---|---|---|---|---:|---:|---:|---:|\n";
     for (const RegressionEngine& e : g.engines)

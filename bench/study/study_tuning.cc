@@ -74,7 +74,12 @@ StudyTuned GivenController(const StudyController& c, const Scenario& base,
   }
   t.tuned.provenance = {"given: " + path};
   t.ok = true;
-  t.summary = "given: " + c.controller;
+  // The tune column says "given"; the summary says what the file holds, as for tune = "scenario"
+  // (study.cc).
+  const double period = t.tuned.controller.period;  // s; 0 = every physics step
+  t.summary = fmt::format("`{}` {} (from {})", t.tuned.controller.type,
+                          period > 0 ? fmt::format("every {:g} s", period) : "every physics step",
+                          c.controller);
   t.json = {{"tune", "given"}, {"file", c.controller}};
   return t;
 }
