@@ -549,5 +549,41 @@ TEST_CASE("LOOPBENCH_REFERENCES replaces the default references folder and is na
   CHECK(Contains(help.output, "LOOPBENCH_REFERENCES"));
 }
 
+TEST_CASE("regression_channel_tolerance widens the tube of the channels it names, only those",
+          "[regression]") {
+  GoldenCase c = MakeCase("channel_tolerance");
+  REQUIRE(Bless(c).code == 0);
+  // Without a rule the changed gain fails the output and the command.
+  REQUIRE(Check(c, {"--set", "controller.params.k=5.5"}).code == 1);
+  const std::string rule = std::string("\n[[report.regression_channel_tolerance]]\n") +
+                           "channels = [\"u/*\", \"y/plant/outp*\", \"x/*\"]\ntolerance = 0.5\n" +
+                           "reason = \"a test: wide on purpose\"\n";
+  WriteText(c.file, LtiText() + rule);
+  const CliResult k = Check(c, {"--set", "controller.params.k=5.5"});
+  INFO(k.output);
+  CHECK(k.code == 0);
+  CHECK(Contains(k.output, "u/*, y/plant/outp*, x/*: 0.5"));
+  const json r = ReadJson(c.out + "/cli_lti/regression.json");
+  const json& ch = r.at("engines").at("reference").at("channels");
+  CHECK(ch.at("y/plant/output").at("tolerance").get<double>() == 0.5);
+  CHECK(ch.at("y/plant/output").at("tolerance_reason") == "a test: wide on purpose");
+  CHECK(ch.at("u/plant/input").at("tolerance").get<double>() == 0.5);
+  // A channel no rule names keeps the scenario's regression_tolerance.
+  CHECK(ch.at("r/plant/output").at("tolerance").get<double>() == 0.002);
+  CHECK_FALSE(ch.at("r/plant/output").contains("tolerance_reason"));
+  CHECK(Contains(ReadText(c.out + "/cli_lti/regression.md"), "a test: wide on purpose"));
+  // --tolerance is one tube for every channel: the rule no longer applies.
+  CHECK(Check(c, {"--set", "controller.params.k=5.5", "--tolerance", "0.002"}).code == 1);
+  // A pattern that matches no stored channel is bad input (a typo would leave the channel it
+  // meant on the tight tube unnoticed).
+  WriteText(c.file, LtiText() + rule + "\n[[report.regression_channel_tolerance]]\n" +
+                        "channels = [\"y/plant/ouptut\"]\ntolerance = 0.1\n");
+  const CliResult typo = Check(c);
+  INFO(typo.output);
+  CHECK(typo.code == 2);
+  CHECK(Contains(typo.output, "y/plant/ouptut"));
+  CHECK(Contains(typo.output, "matches none of the channels"));
+}
+
 }  // namespace
 }  // namespace lb::cli_test
