@@ -8,6 +8,7 @@
 #include "controllers/open_loop/open_loop.h"
 #include "controllers/pid/pid.h"
 #include "controllers/pid_velocity/pid_velocity.h"
+#include "controllers/plugin/plugin_controller.h"
 #include "controllers/relay/relay.h"
 #include "controllers/skyhook/skyhook.h"
 #include "controllers/task_pd/task_pd.h"
@@ -51,6 +52,10 @@ std::vector<ControllerEntry> ControllerRegistry() {
 }
 
 ControllerEntry FindController(const std::string& name) {
+  // Not in the table: its parameters come from the library named in the scenario, so the
+  // table-wide checks (default table, contract) run on each plugin through
+  // BoundPluginControllerEntry instead.
+  if (name == "plugin") return PluginControllerEntry();
   std::vector<ControllerEntry> entries = ControllerRegistry();
   std::string names;
   for (ControllerEntry& e : entries) {
@@ -58,7 +63,8 @@ ControllerEntry FindController(const std::string& name) {
     names += (names.empty() ? "" : ", ") + e.name;
   }
   throw ConfigError(
-      fmt::format("unknown controller type '{}'; registered controllers: {}", name, names));
+      fmt::format("unknown controller type '{}'; registered controllers: {}, plugin", name,
+                  names));
 }
 
 }  // namespace lb

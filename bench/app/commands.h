@@ -21,7 +21,10 @@ namespace lb {
 int ListCommand();
 
 /// `loopbench describe <name>`: every parameter of the model or controller called `name`.
-int DescribeCommand(const std::string& name);
+/// For `plugin`, `library` (a .so, relative to the working directory) and `controller` (empty:
+/// the library's only controller) select a plugin controller whose parameters are listed.
+int DescribeCommand(const std::string& name, const std::string& library = "",
+                    const std::string& controller = "");
 
 /// `loopbench run` arguments.
 struct RunArgs {

@@ -9,6 +9,7 @@
 #include "bench/app/commands.h"
 #include "bench/core/error.h"
 #include "bench/core/params.h"
+#include "controllers/plugin/plugin_controller.h"
 #include "controllers/registry.h"
 #include "models/registry.h"
 
@@ -33,7 +34,12 @@ Description Describe(const std::string& name) {
   }
   std::string names;
   for (const ModelEntry& m : ModelRegistry()) names += (names.empty() ? "" : ", ") + m.name;
+  if (name == "plugin") {
+    const ControllerEntry c = PluginControllerEntry();
+    return {"controller", c.name, c.summary, {}, c.describe()};
+  }
   for (const ControllerEntry& c : ControllerRegistry()) names += ", " + c.name;
+  names += ", plugin";
   throw ConfigError("describe: unknown model or controller '" + name + "'; known: " + names);
 }
 
@@ -45,7 +51,18 @@ void PrintDescription(const Description& d) {
 
 }  // namespace
 
-int DescribeCommand(const std::string& name) {
+int DescribeCommand(const std::string& name, const std::string& library,
+                    const std::string& controller) {
+  if (name != "plugin" && !(library.empty() && controller.empty())) {
+    throw ConfigError("describe: --library and --controller go with `describe plugin` only");
+  }
+  if (name == "plugin" && !library.empty()) {
+    const std::vector<ParamRow> rows = DescribePluginController(library, controller);
+    fmt::print("controller plugin: {} in {}\n", rows[1].value, rows[0].value);
+    fmt::print("parameters ([controller.params]):\n{}", FormatParamRows(rows));
+    return 0;
+  }
+  if (!controller.empty()) throw ConfigError("describe plugin: --controller needs --library");
   PrintDescription(Describe(name));
   return 0;
 }

@@ -13,6 +13,7 @@
 #include "bench/app/commands.h"
 #include "bench/core/error.h"
 #include "bench/scenario/scenario.h"
+#include "controllers/plugin/plugin_controller.h"
 #include "controllers/registry.h"
 #include "models/engines.h"
 #include "models/registry.h"
@@ -118,6 +119,8 @@ Listing CollectListing() {
                        "or an exact discretisation)"});
   for (const ControllerEntry& c : ControllerRegistry())
     l.controllers.push_back({c.name, c.summary});
+  const ControllerEntry plugin = PluginControllerEntry();
+  l.controllers.push_back({plugin.name, plugin.summary});
   l.scenario_dir = ScenarioDir();
   for (const fs::path& p : ShippedScenarios()) {
     std::string desc;

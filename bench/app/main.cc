@@ -32,6 +32,12 @@ int Main(int argc, char** argv) {
   auto* describe = app.add_subcommand("describe", "every parameter of a model or controller");
   std::string describe_name;
   describe->add_option("name", describe_name, "model or controller name")->required();
+  std::string describe_library, describe_controller;
+  describe->add_option("--library", describe_library,
+                       "with `plugin`: the plugin shared library whose controller to describe");
+  describe->add_option("--controller", describe_controller,
+                       "with `plugin --library`: the controller of the library (default: its "
+                       "only one)");
 
   auto* run = app.add_subcommand("run", "run a scenario");
   RunArgs run_args;
@@ -176,7 +182,9 @@ int Main(int argc, char** argv) {
   }
 
   if (list->parsed()) return ListCommand();
-  if (describe->parsed()) return DescribeCommand(describe_name);
+  if (describe->parsed()) {
+    return DescribeCommand(describe_name, describe_library, describe_controller);
+  }
   if (run->parsed()) return RunCommand(run_args);
   if (render->parsed()) return RenderCommand(render_folder, render_overrides);
   if (sweep->parsed()) return SweepCommand(sweep_args);

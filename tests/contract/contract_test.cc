@@ -15,6 +15,10 @@
 /// is the haptic arm's (models/haptic_arm): a task-space controller (`task_pd`) reads the tip
 /// position, the tip Jacobian and the gravity torques, and follows r/tip/x|y|z; `virtual_wall`
 /// renders its wall from the tip position and Jacobian there.
+///
+/// Plugin controllers (controllers/plugin) join the same tests when the environment variable
+/// LB_CONTRACT_PLUGINS lists them, "<library.so>:<controller>" items separated by ';' (the
+/// ctest entries plugin:contract_* in tests/plugin set it).
 
 #include <fmt/format.h>
 
@@ -26,6 +30,7 @@
 #include <vector>
 
 #include "bench/core/error.h"
+#include "controllers/plugin/plugin_controller.h"
 #include "controllers/registry.h"
 
 #include "tests/common/alloc_counter.h"
@@ -141,12 +146,29 @@ ControllerSetup SetupFor(const ControllerEntry& e) {
   return TwoJointSetup();
 }
 
+/// ControllerRegistry(), then one BoundPluginControllerEntry per LB_CONTRACT_PLUGINS item.
+std::vector<ControllerEntry> ContractEntries() {
+  std::vector<ControllerEntry> entries = ControllerRegistry();
+  const char* env = std::getenv("LB_CONTRACT_PLUGINS");
+  std::string list = env ? env : "";
+  while (!list.empty()) {
+    const size_t end = list.find(';');
+    const std::string item = list.substr(0, end);
+    list = end == std::string::npos ? "" : list.substr(end + 1);
+    if (item.empty()) continue;
+    const size_t colon = item.rfind(':');
+    REQUIRE(colon != std::string::npos);
+    entries.push_back(BoundPluginControllerEntry(item.substr(0, colon), item.substr(colon + 1)));
+  }
+  return entries;
+}
+
 TEST_CASE("contract: the registry is not empty", "[contract]") {
   REQUIRE(ControllerRegistry().size() >= 4);
 }
 
 TEST_CASE("contract: every controller describes its parameters", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : ContractEntries()) {
     INFO("controller " << e.name);
     REQUIRE_FALSE(e.name.empty());
     REQUIRE_FALSE(e.summary.empty());
@@ -162,7 +184,7 @@ TEST_CASE("contract: every controller describes its parameters", "[contract]") {
 }
 
 TEST_CASE("contract: the default table is accepted and reads back unchanged", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : ContractEntries()) {
     INFO("controller " << e.name);
     const toml::table t = e.expand(nullptr, "controller.params", "(contract)");
     REQUIRE(e.make(t) != nullptr);
@@ -177,7 +199,7 @@ TEST_CASE("contract: the default table is accepted and reads back unchanged", "[
 }
 
 TEST_CASE("contract: two loops configure and step to finite commands", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : ContractEntries()) {
     const ControllerSetup s = SetupFor(e);
     for (bool explicit_loops : {false, true}) {
       INFO("controller " << e.name << (explicit_loops ? " (explicit loops)" : " (auto)"));
@@ -191,7 +213,7 @@ TEST_CASE("contract: two loops configure and step to finite commands", "[contrac
 }
 
 TEST_CASE("contract: Reset restores behaviour", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : ContractEntries()) {
     const ControllerSetup s = SetupFor(e);
     INFO("controller " << e.name);
     std::unique_ptr<Controller> c = e.make(Params(e, false));
@@ -206,7 +228,7 @@ TEST_CASE("contract: Reset restores behaviour", "[contract]") {
 }
 
 TEST_CASE("contract: Step does not allocate", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : ContractEntries()) {
     const ControllerSetup s = SetupFor(e);
     INFO("controller " << e.name);
     std::unique_ptr<Controller> c = e.make(Params(e, false));
@@ -234,7 +256,7 @@ TEST_CASE("contract: Step does not allocate", "[contract]") {
 
 TEST_CASE("contract: internals are unique c/ channels read back without allocating",
           "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : ContractEntries()) {
     const ControllerSetup s = SetupFor(e);
     INFO("controller " << e.name);
     std::unique_ptr<Controller> c = e.make(Params(e, false));
@@ -275,7 +297,7 @@ SignalLayout Without(const SignalLayout& layout, const std::string& name) {
 }
 
 TEST_CASE("contract: a missing channel is a ConfigError naming it", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : ContractEntries()) {
     const ControllerSetup full = SetupFor(e);
     int needed = 0;
     // Remove each measurement and reference in turn: either the controller does not need it,
