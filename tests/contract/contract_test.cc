@@ -32,7 +32,6 @@
 #include "bench/core/error.h"
 #include "controllers/plugin/plugin_controller.h"
 #include "controllers/registry.h"
-
 #include "tests/common/alloc_counter.h"
 
 using lb::testing::allocations;
@@ -254,8 +253,7 @@ TEST_CASE("contract: Step does not allocate", "[contract]") {
   }
 }
 
-TEST_CASE("contract: internals are unique c/ channels read back without allocating",
-          "[contract]") {
+TEST_CASE("contract: internals are unique c/ channels read back without allocating", "[contract]") {
   for (const ControllerEntry& e : ContractEntries()) {
     const ControllerSetup s = SetupFor(e);
     INFO("controller " << e.name);

@@ -102,6 +102,27 @@ TEST_CASE("plugin lead_lag: limit, two loops bound by element, defaults", "[plug
   CHECK(t.size() == 4);
 }
 
+TEST_CASE("plugin library stays loaded while a controller made from it exists", "[plugin]") {
+  std::unique_ptr<Controller> c;
+  {
+    // The entry (and with it every other reference to the library) goes out of scope here.
+    const ControllerEntry e = FindController("plugin");
+    const toml::table given{
+        {"library", PluginPath("lead_lag")}, {"name", "proportional"}, {"gain", 2.0}};
+    c = e.make(e.expand(&given, "controller.params", "test"));
+  }
+  c->Configure(CartSetup());  // calls into the library: it would crash if it were unloaded
+  Eigen::VectorXd y(1), r(1), u(1);
+  y[0] = 1.0;
+  r[0] = 1.5;
+  c->Step(0, y, r, u);
+  CHECK(u[0] == 1.0);
+  c.reset();
+  // Opened again after the last controller went away.
+  const ControllerEntry e = BoundPluginControllerEntry(PluginPath("lead_lag"), "proportional");
+  CHECK(e.make(e.expand(nullptr, "controller.params", "test")) != nullptr);
+}
+
 TEST_CASE("plugin create failing on channels is a ConfigError naming them", "[plugin]") {
   ControllerSetup s = CartSetup();
   s.measurements = SignalLayout();
