@@ -18,7 +18,7 @@
 ///
 /// Plugin controllers (controllers/plugin) join the same tests when the environment variable
 /// LB_CONTRACT_PLUGINS lists them, "<library.so>:<controller>" items separated by ';' (the
-/// ctest entries plugin:contract_* in tests/plugin set it).
+/// ctest entries plugin:contract and plugin:out_of_tree of tests/plugin set it).
 
 #include <fmt/format.h>
 
@@ -32,6 +32,7 @@
 #include "bench/core/error.h"
 #include "controllers/plugin/plugin_controller.h"
 #include "controllers/registry.h"
+
 #include "tests/common/alloc_counter.h"
 
 using lb::testing::allocations;
@@ -253,7 +254,8 @@ TEST_CASE("contract: Step does not allocate", "[contract]") {
   }
 }
 
-TEST_CASE("contract: internals are unique c/ channels read back without allocating", "[contract]") {
+TEST_CASE("contract: internals are unique c/ channels read back without allocating",
+          "[contract]") {
   for (const ControllerEntry& e : ContractEntries()) {
     const ControllerSetup s = SetupFor(e);
     INFO("controller " << e.name);
