@@ -58,7 +58,11 @@ int DescribeCommand(const std::string& name, const std::string& library,
   }
   if (name == "plugin" && !library.empty()) {
     const std::vector<ParamRow> rows = DescribePluginController(library, controller);
-    fmt::print("controller plugin: {} in {}\n", rows[1].value, rows[0].value);
+    auto unquoted = [](const std::string& v) {
+      return v.size() >= 2 && v.front() == '"' ? v.substr(1, v.size() - 2) : v;
+    };
+    fmt::print("controller plugin: '{}' of {}: {}\n", unquoted(rows[1].value),
+               unquoted(rows[0].value), rows[1].doc);
     fmt::print("parameters ([controller.params]):\n{}", FormatParamRows(rows));
     return 0;
   }
