@@ -339,8 +339,9 @@ std::vector<ParamRow> DescribePluginController(const std::string& library,
   const std::shared_ptr<const PluginLibrary> lib =
       PluginLibrary::Open(Resolve(library, ""), "--library");
   if (name.empty() && lib->table().controller_count != 1) {
-    throw ConfigError(fmt::format("--library {} holds several controllers ({}): name one with --controller", library,
-                                  lib->Names()));
+    throw ConfigError(
+        fmt::format("--library {} holds several controllers ({}): name one with --controller",
+                    library, lib->Names()));
   }
   const loopbench_controller& c =
       name.empty() ? lib->table().controllers[0] : FindIn(*lib, name, "--name");

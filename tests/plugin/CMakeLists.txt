@@ -15,7 +15,7 @@ set_target_properties(lb_test_plugin_lead_lag PROPERTIES
   C_STANDARD_REQUIRED ON C_EXTENSIONS OFF C_VISIBILITY_PRESET hidden)
 target_compile_options(lb_test_plugin_lead_lag PRIVATE -pedantic)
 
-set(lb_broken_plugins no_entry wrong_abi create_fails nan_command)
+set(lb_broken_plugins no_entry wrong_abi create_fails nan_command bad_default)
 foreach(variant ${lb_broken_plugins})
   string(TOUPPER ${variant} upper)
   add_library(lb_test_plugin_${variant} MODULE broken_plugin.c)

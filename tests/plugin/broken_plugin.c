@@ -5,7 +5,8 @@
  *   BROKEN_WRONG_ABI    reports ABI version LOOPBENCH_PLUGIN_ABI_VERSION + 1
  *   BROKEN_CREATE_FAILS create returns NULL with the message "test plugin refuses: ..."
  *   BROKEN_NAN_COMMAND  u = gain (r - y) until t >= nan_after (s), then NaN, with a message
- *                       from last_error */
+ *                       from last_error
+ *   BROKEN_BAD_DEFAULT  declares gain with default 500 outside its bounds [-100, 100] */
 #include "loopbench_plugin.h"
 
 #include <stdio.h>
@@ -94,7 +95,11 @@ static const char* last_error(void* handle) {
 }
 
 static const loopbench_param params[] = {
+#ifdef BROKEN_BAD_DEFAULT
+    {"gain", "-", 500.0, "u = gain (r - y)", -100.0, 100.0},
+#else
     {"gain", "-", 1.0, "u = gain (r - y)", -100.0, 100.0},
+#endif
     {"nan_after", "s", 0.5, "time from which the NaN variant writes NaN", 0.0, 1e6},
 };
 

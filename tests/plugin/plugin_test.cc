@@ -265,6 +265,12 @@ TEST_CASE("plugin error: ABI version mismatch names both versions", "[plugin][cl
        "version " + std::to_string(LOOPBENCH_PLUGIN_ABI_VERSION) + " only"});
 }
 
+TEST_CASE("plugin error: a malformed parameter table is refused", "[plugin][cli]") {
+  const CaseRun c = RunPlugin("plugin_bad_default", PluginPath("broken_bad_default"), "");
+  CheckExit2(c, "library =", {"libbroken_bad_default.so", "is not a valid loopbench plugin",
+                              "'gain'", "default 500 is outside [-100, 100]"});
+}
+
 TEST_CASE("plugin error: an unknown parameter lists the plugin's keys", "[plugin][cli]") {
   const CaseRun c =
       RunPlugin("plugin_unknown_key", PluginPath("lead_lag"), "name = \"lead_lag\"\nkp = 3.0\n");
