@@ -7,3 +7,26 @@ add_library(lb_controllers STATIC registry.cc loops.cc output_limits.cc incremen
                                   mrpid/wavelet_bank.cc wavenet_pid/wavenet_pid.cc)
 target_include_directories(lb_controllers PUBLIC ${LB_ROOT})
 target_link_libraries(lb_controllers PUBLIC lb_core)
+
+# `python` controllers: an embedded interpreter (pybind11) with NumPy. Required, so that the
+# feature never disappears silently: bench/quickstart installs python3-dev, python3-numpy and
+# pybind11-dev.
+find_package(Python3 COMPONENTS Interpreter Development.Embed NumPy)
+if(NOT Python3_Development.Embed_FOUND OR NOT Python3_NumPy_FOUND)
+  message(FATAL_ERROR
+          "loopbench needs Python 3 (embeddable) with NumPy for `python` controllers: install "
+          "python3-dev and python3-numpy (Debian; bench/quickstart installs them), or point "
+          "CMake at a Python that has both with -DPython3_EXECUTABLE=/path/to/python3")
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 CONFIG)
+if(NOT pybind11_FOUND)
+  message(FATAL_ERROR
+          "loopbench needs pybind11 for `python` controllers: install pybind11-dev (Debian; "
+          "bench/quickstart installs it)")
+endif()
+target_sources(lb_controllers PRIVATE python/python_controller.cc)
+# pybind11's types are hidden; so is this file's (a static library: nothing is exported anyway).
+set_source_files_properties(python/python_controller.cc PROPERTIES COMPILE_OPTIONS
+                            -fvisibility=hidden)
+target_link_libraries(lb_controllers PRIVATE pybind11::embed)

@@ -8,6 +8,7 @@
 #include "controllers/open_loop/open_loop.h"
 #include "controllers/pid/pid.h"
 #include "controllers/pid_velocity/pid_velocity.h"
+#include "controllers/python/python_controller.h"
 #include "controllers/relay/relay.h"
 #include "controllers/skyhook/skyhook.h"
 #include "controllers/task_pd/task_pd.h"
@@ -16,6 +17,25 @@
 #include "controllers/wavenet_pid/wavenet_pid.h"
 
 namespace lb {
+namespace {
+
+/// `python`: the class named by [controller] module and class; its parameters are whatever
+/// the class's configure() accepts (controllers/python/README.md).
+ControllerEntry PythonControllerEntry() {
+  ControllerEntry e;
+  e.name = "python";
+  e.summary =
+      "a Python class (module, class in [controller]) with configure(channels, params), "
+      "reset(), step(t, y, r) -> u, run by the embedded interpreter";
+  e.describe = DescribePythonController;
+  e.expand = ExpandPythonParams;
+  e.make = [](const toml::table& params) -> std::unique_ptr<Controller> {
+    return std::make_unique<PythonController>(params);
+  };
+  return e;
+}
+
+}  // namespace
 
 std::vector<ControllerEntry> ControllerRegistry() {
   return {
@@ -47,6 +67,7 @@ std::vector<ControllerEntry> ControllerRegistry() {
           "task_pd", "task-space PD on a point set-point through J^T, optional gravity torque"),
       MakeControllerEntry<VirtualWall, VirtualWallParams>(
           "virtual_wall", "one-sided sampled spring-damper wall, optional delay, tau = J^T F"),
+      PythonControllerEntry(),
   };
 }
 

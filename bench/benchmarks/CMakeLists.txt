@@ -10,3 +10,4 @@ endif()
 # ns per Controller::Step of every registered controller (controller_benchmark.cc).
 add_executable(controller_benchmark controller_benchmark.cc)
 target_link_libraries(controller_benchmark PRIVATE lb_controllers)
+target_compile_definitions(controller_benchmark PRIVATE LB_SOURCE_DIR="${LB_ROOT}")

@@ -12,7 +12,9 @@
 // and, where neither configures, on the channel sets of the contract tests: the quarter car's
 // (skyhook) and the haptic arm's tip position, Jacobian and gravity torques (task_pd,
 // virtual_wall). A controller that configures on none is listed with the reason. Extra
-// configurations: mrpid db2 N = 3 (its default), db4 N = 8, and the incremental form.
+// configurations: mrpid db2 N = 3 (its default), db4 N = 8, and the incremental form; the
+// example Python PI (`python`, controllers/examples/python/pi_controller.py) and the built-in
+// pid with the same law and gains, for the cost of a Python call per step.
 //
 // Inputs are a precomputed table of bounded, varied samples (sines of different frequencies,
 // 4096 rows cycled), so the timing is the controller's alone. Per configuration: a warm-up,
@@ -115,9 +117,18 @@ struct Variant {
 };
 
 std::vector<Variant> Variants() {
+  // The example Python PI (controllers/examples/python/pi_controller.py) and the built-in pid
+  // with the same law (td = 0): the per-step cost of the embedded interpreter.
+  const std::string example =
+      fmt::format("module = \"{}/controllers/examples/python/pi_controller.py\"\n"
+                  "class = \"PiController\"\n",
+                  LB_SOURCE_DIR);
   return {{"mrpid", "db2 N=3", ""},
           {"mrpid", "db4 N=8", "wavelet = \"db4\"\nlevel = 8\n"},
-          {"mrpid", "db2 N=3 incremental", "form = \"incremental\"\n"}};
+          {"mrpid", "db2 N=3 incremental", "form = \"incremental\"\n"},
+          {"pid", "defaults", ""},
+          {"pid", "PI k=2 ti=0.5 (as the python PI)", "k = 2.0\nti = 0.5\n"},
+          {"python", "example PI k=2 ti=0.5", example + "k = 2.0\nti = 0.5\n"}};
 }
 
 /// Bounded, varied inputs: sample k of channel i.

@@ -180,17 +180,51 @@ ControllerSection ReadControllerSection(const toml::table* ctrl,
   cr.Visit("period", &c.period, "s", "controller period; 0 = physics step", NonNegative());
   cr.Visit("delay_steps", &c.delay_steps, "-", "physics steps between sampling y and applying u",
            Range(0, 1e9));
+  // type = "python": the file and the class are [controller] keys; the registry keeps them in
+  // the params table (module made absolute), ControllerToToml writes them back here.
+  const bool python = c.type == "python";
+  std::string module, class_name;
+  if (python) {
+    cr.Require("module");
+    cr.Require("class");
+    cr.Visit("module", &module, "-", "the Python file, relative to this file's folder");
+    cr.Visit("class", &class_name, "-", "the controller class in the Python file");
+  }
   cr.Claim("params");
   cr.Finish();
   const ControllerEntry entry = AtKey(cr.WhereKey("type") + ": controller.type",
                                       [&] { return FindController(c.type); });
   (*locations)["controller"] = WhereIs(file, ctrl ? ctrl->source() : fallback);
-  for (const char* key : {"period", "delay_steps"}) {
+  for (const char* key : {"period", "delay_steps", "module", "class"}) {
     if (cr.Has(key)) (*locations)[std::string("controller.") + key] = cr.WhereKey(key);
   }
   const toml::table* params =
       ctrl ? SubTable(*ctrl, "params", "controller.params", file, false) : nullptr;
-  c.params = entry.expand(params, "controller.params", file);
+  if (python) {
+    toml::table merged = params ? *params : toml::table{};
+    for (const char* key : {"module", "class"}) {
+      if (params && params->get(key)) {
+        throw ConfigError(fmt::format(
+            "{}: controller.params.{}: '{}' is reserved: give module and class in [controller], "
+            "the class's own parameters in [controller.params]",
+            WhereIs(file, params->get(key)->source()), key, key));
+      }
+    }
+    namespace fs = std::filesystem;
+    fs::path path(module);
+    if (path.is_relative()) path = fs::path(file).parent_path() / path;
+    if (!fs::is_regular_file(path)) {
+      throw ConfigError(fmt::format(
+          "{}: controller.module = \"{}\": no such file ({}; a relative path is resolved "
+          "against the folder of {})",
+          cr.WhereKey("module"), module, fs::absolute(path).lexically_normal().string(), file));
+    }
+    merged.insert_or_assign("module", fs::absolute(path).lexically_normal().string());
+    merged.insert_or_assign("class", class_name);
+    c.params = entry.expand(&merged, "controller.params", file);
+  } else {
+    c.params = entry.expand(params, "controller.params", file);
+  }
   if (params) {
     // Every parameter's line, so errors found when the controller is configured (a KeyError)
     // point at the key.
@@ -206,7 +240,15 @@ toml::table ControllerToToml(const ControllerSection& c) {
   t.insert("type", c.type);
   t.insert("period", c.period);
   t.insert("delay_steps", static_cast<int64_t>(c.delay_steps));
-  t.insert("params", c.params);
+  toml::table params = c.params;
+  if (c.type == "python") {
+    // The registry keeps a Python controller's file and class in its params table.
+    for (const char* key : {"module", "class"}) {
+      if (const toml::node* node = params.get(key)) t.insert(key, *node);
+      params.erase(key);
+    }
+  }
+  t.insert("params", std::move(params));
   return t;
 }
 

@@ -15,6 +15,10 @@
 /// is the haptic arm's (models/haptic_arm): a task-space controller (`task_pd`) reads the tip
 /// position, the tip Jacobian and the gravity torques, and follows r/tip/x|y|z; `virtual_wall`
 /// renders its wall from the tip position and Jacobian there.
+///
+/// `python` is the one entry left out: it has no default (its module and class name a user's
+/// file) and passes every parameter to that class, so "unknown keys are rejected" is the
+/// class's own check; tests/python runs its example against the built-in PID instead.
 
 #include <fmt/format.h>
 
@@ -92,6 +96,15 @@ ControllerSetup HapticArmSetup() {
   return s;
 }
 
+/// Every registered controller that is complete without a user's file (all but `python`).
+std::vector<ControllerEntry> SelfContained() {
+  std::vector<ControllerEntry> out;
+  for (ControllerEntry& e : ControllerRegistry()) {
+    if (e.name != "python") out.push_back(std::move(e));
+  }
+  return out;
+}
+
 /// The default table of `e`, with explicit loops if the controller has a `loops` key.
 toml::table Params(const ControllerEntry& e, bool explicit_loops) {
   toml::table t = e.expand(nullptr, "controller.params", "(contract)");
@@ -146,7 +159,7 @@ TEST_CASE("contract: the registry is not empty", "[contract]") {
 }
 
 TEST_CASE("contract: every controller describes its parameters", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : SelfContained()) {
     INFO("controller " << e.name);
     REQUIRE_FALSE(e.name.empty());
     REQUIRE_FALSE(e.summary.empty());
@@ -162,7 +175,7 @@ TEST_CASE("contract: every controller describes its parameters", "[contract]") {
 }
 
 TEST_CASE("contract: the default table is accepted and reads back unchanged", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : SelfContained()) {
     INFO("controller " << e.name);
     const toml::table t = e.expand(nullptr, "controller.params", "(contract)");
     REQUIRE(e.make(t) != nullptr);
@@ -177,7 +190,7 @@ TEST_CASE("contract: the default table is accepted and reads back unchanged", "[
 }
 
 TEST_CASE("contract: two loops configure and step to finite commands", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : SelfContained()) {
     const ControllerSetup s = SetupFor(e);
     for (bool explicit_loops : {false, true}) {
       INFO("controller " << e.name << (explicit_loops ? " (explicit loops)" : " (auto)"));
@@ -191,7 +204,7 @@ TEST_CASE("contract: two loops configure and step to finite commands", "[contrac
 }
 
 TEST_CASE("contract: Reset restores behaviour", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : SelfContained()) {
     const ControllerSetup s = SetupFor(e);
     INFO("controller " << e.name);
     std::unique_ptr<Controller> c = e.make(Params(e, false));
@@ -206,7 +219,7 @@ TEST_CASE("contract: Reset restores behaviour", "[contract]") {
 }
 
 TEST_CASE("contract: Step does not allocate", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : SelfContained()) {
     const ControllerSetup s = SetupFor(e);
     INFO("controller " << e.name);
     std::unique_ptr<Controller> c = e.make(Params(e, false));
@@ -234,7 +247,7 @@ TEST_CASE("contract: Step does not allocate", "[contract]") {
 
 TEST_CASE("contract: internals are unique c/ channels read back without allocating",
           "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : SelfContained()) {
     const ControllerSetup s = SetupFor(e);
     INFO("controller " << e.name);
     std::unique_ptr<Controller> c = e.make(Params(e, false));
@@ -275,7 +288,7 @@ SignalLayout Without(const SignalLayout& layout, const std::string& name) {
 }
 
 TEST_CASE("contract: a missing channel is a ConfigError naming it", "[contract]") {
-  for (const ControllerEntry& e : ControllerRegistry()) {
+  for (const ControllerEntry& e : SelfContained()) {
     const ControllerSetup full = SetupFor(e);
     int needed = 0;
     // Remove each measurement and reference in turn: either the controller does not need it,
