@@ -127,7 +127,7 @@ std::vector<Variant> Variants() {
           {"mrpid", "db4 N=8", "wavelet = \"db4\"\nlevel = 8\n"},
           {"mrpid", "db2 N=3 incremental", "form = \"incremental\"\n"},
           {"pid", "defaults", ""},
-          {"pid", "PI k=2 ti=0.5 (as the python PI)", "k = 2.0\nti = 0.5\n"},
+          {"pid", "PI k=2 ti=0.5 (= the python PI)", "k = 2.0\nti = 0.5\n"},
           {"python", "example PI k=2 ti=0.5", example + "k = 2.0\nti = 0.5\n"}};
 }
 

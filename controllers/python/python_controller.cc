@@ -1,10 +1,8 @@
 #include "controllers/python/python_controller.h"
 
-// pybind11 before the rest: it includes Python.h, which must come first.
+#include <fmt/format.h>
 #include <pybind11/embed.h>
 #include <pybind11/numpy.h>
-
-#include <fmt/format.h>
 
 #include <atomic>
 #include <cctype>
@@ -12,7 +10,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
-#include <mutex>
 #include <sstream>
 
 #include "bench/core/error.h"
@@ -152,12 +149,10 @@ std::string ReadCommands(const py::handle result, Eigen::Ref<Eigen::VectorXd> u)
   if (py::isinstance<py::array>(result)) {
     const auto a = py::reinterpret_borrow<py::array>(result);
     if (a.ndim() != 1) {
-      return fmt::format("a {}-dimensional NumPy array of shape ({}); expected a 1-D sequence "
-                         "of {} float(s), one per command",
-                         a.ndim(),
-                         fmt::join(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()),
-                                   ", "),
-                         n);
+      return fmt::format(
+          "a {}-dimensional NumPy array of shape ({}); expected a 1-D sequence "
+          "of {} float(s), one per command",
+          a.ndim(), fmt::join(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()), ", "), n);
     }
     if (py::isinstance<py::array_t<double>>(result) && a.shape(0) == n) {
       const auto v = py::reinterpret_borrow<py::array_t<double>>(result).unchecked<1>();
@@ -252,8 +247,8 @@ toml::table ExpandPythonParams(const toml::table* params, const std::string& pat
   out.insert_or_assign("module", module.string());
   const std::string cls = out["class"].value<std::string>().value();
   if (!IsIdentifier(cls)) {
-    throw ConfigError(fmt::format("{}: controller.class = \"{}\": not a Python identifier",
-                                  where("class"), cls));
+    throw ConfigError(
+        fmt::format("{}: controller.class = \"{}\": not a Python identifier", where("class"), cls));
   }
   (void)path;
   return out;
@@ -290,8 +285,7 @@ void PythonController::Configure(const ControllerSetup& setup) {
   py_.reset();
   const std::string who = fmt::format("python controller '{}' ({})", class_name_, module_path_);
   const auto raised = [&](const std::string& call, const py::error_already_set& e) {
-    return ConfigError(
-        fmt::format("{}: {} raised an exception:\n{}", who, call, Traceback(in, e)));
+    return ConfigError(fmt::format("{}: {} raised an exception:\n{}", who, call, Traceback(in, e)));
   };
   auto p = std::make_unique<Python>();
   try {
@@ -300,8 +294,8 @@ void PythonController::Configure(const ControllerSetup& setup) {
     py::list sys_path = py::module_::import("sys").attr("path");
     if (!sys_path.contains(dir)) sys_path.insert(0, dir);
     static std::atomic<int> loaded{0};
-    p->module = (*in.helpers)["load"](module_path_,
-                                      fmt::format("loopbench_controller_{}", loaded++));
+    p->module =
+        (*in.helpers)["load"](module_path_, fmt::format("loopbench_controller_{}", loaded++));
   } catch (const py::error_already_set& e) {
     throw raised("loading the module", e);
   }
@@ -310,10 +304,9 @@ void PythonController::Configure(const ControllerSetup& setup) {
     for (const py::handle name : (*in.helpers)["classes"](p->module)) {
       classes.push_back(name.cast<std::string>());
     }
-    throw ConfigError(fmt::format("{}: the module has no class '{}'; its classes: {}", who,
-                                  class_name_,
-                                  classes.empty() ? "(none)" : fmt::format("{}",
-                                                                       fmt::join(classes, ", "))));
+    throw ConfigError(
+        fmt::format("{}: the module has no class '{}'; its classes: {}", who, class_name_,
+                    classes.empty() ? "(none)" : fmt::format("{}", fmt::join(classes, ", "))));
   }
   py::object cls = p->module.attr(class_name_.c_str());
   if (!PyType_Check(cls.ptr())) {

@@ -3,10 +3,11 @@
 /// and step(t, y, r) -> u, run by an interpreter embedded in the bench (pybind11). Protocol,
 /// errors, GIL and determinism, cost: controllers/python/README.md.
 
+#include <toml++/toml.h>
+
 #include <Eigen/Core>
 #include <memory>
 #include <string>
-#include <toml++/toml.h>
 #include <vector>
 
 #include "bench/core/params.h"

@@ -108,8 +108,8 @@ TEST_CASE("python: the effective scenario names the module absolutely and re-run
 }
 
 TEST_CASE("python: a syntax error is exit 2 with the file and the traceback", "[python]") {
-  const CaseRun c = RunPython("syntax", "class Ctrl:\n    def configure(self, channels:\n",
-                              PythonLti());
+  const CaseRun c =
+      RunPython("syntax", "class Ctrl:\n    def configure(self, channels:\n", PythonLti());
   CheckExit2(c, "[controller]", {"ctrl.py", "loading the module", "SyntaxError", "line 2"});
 }
 
@@ -119,25 +119,23 @@ TEST_CASE("python: a missing class is exit 2 listing the module's classes", "[py
 }
 
 TEST_CASE("python: an exception in configure is exit 2 with the traceback", "[python]") {
-  const CaseRun c =
-      RunPython("configure_raises",
-                PythonSource("return [0.0]", "raise ValueError(f\"bad gain {params['k']}\")"),
-                PythonLti());
+  const CaseRun c = RunPython(
+      "configure_raises",
+      PythonSource("return [0.0]", "raise ValueError(f\"bad gain {params['k']}\")"), PythonLti());
   CheckExit2(c, "[controller]",
              {"ctrl.py", "configure(channels, params) raised", "Traceback (most recent call last)",
               "line 6, in configure", "ValueError: bad gain 5.0"});
 }
 
 TEST_CASE("python: a module file that does not exist is exit 2 at the module key", "[python]") {
-  const CaseRun c = RunPython("no_file", PythonSource(),
-                              Replace(PythonLti(), "\"ctrl.py\"", "\"nosuch.py\""));
+  const CaseRun c =
+      RunPython("no_file", PythonSource(), Replace(PythonLti(), "\"ctrl.py\"", "\"nosuch.py\""));
   CheckExit2(c, "module = ", {"controller.module", "nosuch.py", "no such file"});
 }
 
 TEST_CASE("python: module in [controller.params] is refused as reserved", "[python]") {
-  const CaseRun c = RunPython(
-      "reserved", PythonSource(),
-      Replace(PythonLti(), "k = 5.0", "k = 5.0\nmodule = \"other.py\""));
+  const CaseRun c = RunPython("reserved", PythonSource(),
+                              Replace(PythonLti(), "k = 5.0", "k = 5.0\nmodule = \"other.py\""));
   CheckExit2(c, "module = \"other.py\"", {"controller.params.module", "reserved"});
 }
 
@@ -162,15 +160,16 @@ TEST_CASE("python: an exception in step ends the run as diverged at its time", "
       PythonSource("if t >= 0.0199:\n            raise RuntimeError(f\"boom at {t:.3f}\")\n"
                    "        return [self.k * (r[0] - y[0])]"),
       PythonLti());
-  CheckStopped(c, 0.02, {"step(t = 0.02 s) raised", "Traceback (most recent call last)",
-                         "ctrl.py\", line 13, in step", "RuntimeError: boom at 0.020",
-                         "c/python/exception"});
+  CheckStopped(
+      c, 0.02,
+      {"step(t = 0.02 s) raised", "Traceback (most recent call last)",
+       "ctrl.py\", line 13, in step", "RuntimeError: boom at 0.020", "c/python/exception"});
 }
 
 TEST_CASE("python: a wrong-length u ends the run at the first step", "[python]") {
   const CaseRun c = RunPython("wrong_length", PythonSource("return [1.0, 2.0]"), PythonLti());
-  CheckStopped(c, 0.0, {"step(t = 0 s) returned 2 value(s) in a list; expected 1",
-                        "u/plant/input"});
+  CheckStopped(c, 0.0,
+               {"step(t = 0 s) returned 2 value(s) in a list; expected 1", "u/plant/input"});
 }
 
 TEST_CASE("python: a non-numeric u or None ends the run at the first step", "[python]") {
@@ -198,8 +197,8 @@ TEST_CASE("python: a sweep gives the same results with --jobs 2 as with --jobs 1
   WriteText(dir + "/ctrl.py", PythonSource());
   const std::string file = WriteText(dir + "/s.toml", PythonLti());
   for (const char* jobs : {"1", "2"}) {
-    const CliResult r = Cli({"sweep", file, "--vary", "controller.params.k=1,2,3,4", "--jobs",
-                             jobs, "--out", dir + "/out" + jobs});
+    const CliResult r = Cli({"sweep", file, "--vary", "controller.params.k=1,2,3,4", "--jobs", jobs,
+                             "--out", dir + "/out" + jobs});
     INFO(r.output);
     REQUIRE(r.code == 0);
   }
