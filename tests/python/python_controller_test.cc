@@ -3,7 +3,10 @@
 // exception in configure, a missing module file and a reserved key are configuration errors
 // (exit 2, the traceback and the file named); an exception in step, a wrong-length or a
 // non-numeric u end the run as diverged at that time (exit 1) with the traceback printed; runs
-// of a sweep with --jobs 2 give the same results as with --jobs 1 (the GIL serialises them).
+// of a sweep with --jobs 2 give the same results as with --jobs 1 (the GIL serialises them);
+// Step makes no C++ heap allocation; the example refuses an unknown parameter.
+
+#include "controllers/python/python_controller.h"
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -16,6 +19,7 @@
 #include "bench/scenario/scenario.h"
 #include "controllers/pid/pid.h"
 #include "tests/cli/cli_test_util.h"
+#include "tests/common/alloc_counter.h"
 
 namespace lb::cli_test {
 namespace {
@@ -92,6 +96,58 @@ TEST_CASE("python: the example PI gives the built-in pid's commands (td = 0)", "
   CHECK(worst <= 1e-12 * peak);
   // The Python run's own channel: 0 throughout.
   for (double v : Column(a, "c/python/exception")) REQUIRE(v == 0.0);
+}
+
+TEST_CASE("python: Step makes no C++ heap allocation (Python's own are not operator new)",
+          "[python]") {
+  toml::table given;
+  given.insert("module", kExampleDir + "/pi_controller.py");
+  given.insert("class", "PiController");
+  given.insert("k", 2.0);
+  given.insert("ti", 0.5);
+  PythonController c(ExpandPythonParams(&given, "controller.params", "(test)"));
+  ControllerSetup s;
+  s.period = 1e-3;
+  for (const char* name : {"y/plant/output"}) s.measurements.Add(Channel{name, "-"});
+  s.references.Add(Channel{"r/plant/output", "-"});
+  s.commands.Add(Channel{"u/plant/input", "-"});
+  c.Configure(s);
+  Eigen::VectorXd y(1), r(1), u(1);
+  r[0] = 1.0;
+  // The counter works here: a heap string is counted.
+  lb::testing::allocations = 0;
+  lb::testing::count_allocations = true;
+  std::string probe(1000, 'x');
+  lb::testing::count_allocations = false;
+  REQUIRE(probe.size() == 1000u);
+  REQUIRE(lb::testing::allocations >= 1);
+  lb::testing::allocations = 0;
+  lb::testing::count_allocations = true;
+  for (int k = 0; k < 100; ++k) {
+    y[0] = 0.01 * k;
+    c.Step(k * s.period, y, r, u);
+  }
+  lb::testing::count_allocations = false;
+  CHECK(lb::testing::allocations == 0);
+  CHECK(c.failure().empty());
+  // u(99) = K (r - y) + I: the PI of the README, its integral K h/T_i sum of e(0..98).
+  double integral = 0;
+  for (int k = 0; k < 99; ++k) integral += (2.0 / 0.5 * 1e-3) * (1.0 - 0.01 * k);
+  CHECK(u[0] == Approx(2.0 * (1.0 - 0.99) + integral).epsilon(1e-12));
+}
+
+TEST_CASE("python: the example refuses an unknown parameter, naming the allowed ones", "[python]") {
+  const std::string dir = CaseDir("python_example_unknown_key");
+  const std::string text = Replace(
+      Replace(PythonLti("PiController"), "\"ctrl.py\"", Str(kExampleDir + "/pi_controller.py")),
+      "k = 5.0", "kk = 5.0");
+  CaseRun c;
+  c.file = WriteText(dir + "/s.toml", text);
+  c.text = text;
+  c.out = dir + "/out";
+  c.result = Cli({"run", c.file, "--out", c.out});
+  CheckExit2(c, "[controller]",
+             {"pi_controller.py", "KeyError", "unknown parameter(s) kk", "allowed: k, ti, b"});
 }
 
 TEST_CASE("python: the effective scenario names the module absolutely and re-runs", "[python]") {
