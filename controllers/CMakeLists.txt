@@ -11,6 +11,12 @@ target_link_libraries(lb_controllers PUBLIC lb_core)
 # `python` controllers: an embedded interpreter (pybind11) with NumPy. Required, so that the
 # feature never disappears silently: bench/quickstart installs python3-dev, python3-numpy and
 # pybind11-dev.
+# The Debian system Python (whose python3-numpy and libpython3 the quickstart installs) comes
+# before any other python3 on PATH (pyenv, conda), whose NumPy or libpython may be missing;
+# -DPython3_EXECUTABLE=... chooses another.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the Python that python controllers embed")
+endif()
 find_package(Python3 COMPONENTS Interpreter Development.Embed NumPy)
 if(NOT Python3_Development.Embed_FOUND OR NOT Python3_NumPy_FOUND)
   message(FATAL_ERROR
