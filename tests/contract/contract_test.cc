@@ -19,6 +19,9 @@
 /// Plugin controllers (controllers/plugin) join the same tests when the environment variable
 /// LB_CONTRACT_PLUGINS lists them, "<library.so>:<controller>" items separated by ';' (the
 /// ctest entries plugin:contract and plugin:out_of_tree of tests/plugin set it).
+/// `python` is the one entry left out: it has no default (its module and class name a user's
+/// file) and passes every parameter to that class, so "unknown keys are rejected" is the
+/// class's own check; tests/python runs its example against the built-in PID instead.
 
 #include <fmt/format.h>
 
@@ -97,6 +100,15 @@ ControllerSetup HapticArmSetup() {
   return s;
 }
 
+/// Every registered controller that is complete without a user's file (all but `python`).
+std::vector<ControllerEntry> SelfContained() {
+  std::vector<ControllerEntry> out;
+  for (ControllerEntry& e : ControllerRegistry()) {
+    if (e.name != "python") out.push_back(std::move(e));
+  }
+  return out;
+}
+
 /// The default table of `e`, with explicit loops if the controller has a `loops` key.
 toml::table Params(const ControllerEntry& e, bool explicit_loops) {
   toml::table t = e.expand(nullptr, "controller.params", "(contract)");
@@ -146,9 +158,9 @@ ControllerSetup SetupFor(const ControllerEntry& e) {
   return TwoJointSetup();
 }
 
-/// ControllerRegistry(), then one BoundPluginControllerEntry per LB_CONTRACT_PLUGINS item.
+/// SelfContained(), then one BoundPluginControllerEntry per LB_CONTRACT_PLUGINS item.
 std::vector<ControllerEntry> ContractEntries() {
-  std::vector<ControllerEntry> entries = ControllerRegistry();
+  std::vector<ControllerEntry> entries = SelfContained();
   const char* env = std::getenv("LB_CONTRACT_PLUGINS");
   std::string list = env ? env : "";
   while (!list.empty()) {
