@@ -4,6 +4,7 @@ add_library(lb_controllers STATIC registry.cc loops.cc output_limits.cc incremen
                                   nctf/nctf.cc relay/relay.cc
                                   skyhook/skyhook.cc task_pd/task_pd.cc
                                   virtual_wall/virtual_wall.cc mrpid/mrpid.cc
-                                  mrpid/wavelet_bank.cc wavenet_pid/wavenet_pid.cc)
+                                  mrpid/wavelet_bank.cc wavenet_pid/wavenet_pid.cc
+                                  discrete_tf/discrete_tf.cc)
 target_include_directories(lb_controllers PUBLIC ${LB_ROOT})
 target_link_libraries(lb_controllers PUBLIC lb_core)

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "bench/core/error.h"
+#include "controllers/discrete_tf/discrete_tf.h"
 #include "controllers/mrpid/mrpid.h"
 #include "controllers/nctf/nctf.h"
 #include "controllers/open_loop/open_loop.h"
@@ -37,6 +38,11 @@ std::vector<ControllerEntry> ControllerRegistry() {
           "wavenet_pid",
           "decentralized self-tuning MRPID: a wavenet + IIR identifier (LMS) whose Jacobian "
           "estimate tunes the band gains online (Cruz Tolentino et al. 2012, sec. 4)"),
+      MakeControllerEntry<DiscreteTf, DiscreteTfParams>(
+          "discrete_tf",
+          "decentralized discrete linear controller from its coefficients: a transfer function "
+          "in z^-1 (num, den) or state space (A, B, C, D) per loop, as exported by MATLAB c2d "
+          "or python-control sample_system; sample time checked against the period"),
       MakeControllerEntry<OpenLoop, OpenLoopParams>(
           "open_loop", "commands copied from the references: u/E/Q = scale r/E/Q + offset"),
       MakeControllerEntry<Relay, RelayParams>(

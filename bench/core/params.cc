@@ -7,7 +7,7 @@ namespace lb {
 
 std::string Bounds::Describe() const {
   const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
-  if (!has_lo && !has_hi) return "any number but NaN";
+  if (!has_lo && !has_hi) return lo_open && hi_open ? "finite" : "any number but NaN";
   if (has_lo && !has_hi) {
     return fmt::format("{} {:g}{}", lo_open ? ">" : ">=", lo, hi_open ? " and finite" : "");
   }
@@ -131,6 +131,43 @@ void TomlReader::Read(const toml::node& node, const std::string& path,
   }
 }
 
+void TomlReader::Read(const toml::node& node, const std::string& path,
+                      std::vector<std::vector<double>>* v, Bounds b) {
+  v->clear();
+  const toml::array* arr = node.as_array();
+  if (!arr) {
+    Fail(node, path,
+         "expected a matrix as an array of rows, e.g. [[1, 2], [3, 4]], got " + TomlTypeName(node));
+  }
+  for (size_t i = 0; i < arr->size(); ++i) {
+    const toml::array* row = (*arr)[i].as_array();
+    const std::string pi = fmt::format("{}[{}]", path, i);
+    if (!row) {
+      Fail((*arr)[i], pi,
+           "expected a row (an array of numbers), got " + TomlTypeName((*arr)[i]) +
+               "; a matrix is an array of rows, e.g. [[1, 2], [3, 4]], a column [[1], [2]]");
+    }
+    if (i > 0 && row->size() != v->front().size()) {
+      Fail((*arr)[i], pi,
+           fmt::format("row has {} entries, row 0 has {}; every row of a matrix has the same "
+                       "length",
+                       row->size(), v->front().size()));
+    }
+    std::vector<double> values;
+    for (size_t j = 0; j < row->size(); ++j) {
+      auto x = AsNumber((*row)[j]);
+      const std::string pij = fmt::format("{}[{}]", pi, j);
+      if (!x) Fail((*row)[j], pij, "expected a number, got " + TomlTypeName((*row)[j]));
+      if (!b.Contains(*x)) {
+        Fail((*row)[j], pij,
+             fmt::format("value {:g} is out of range; allowed: {}", *x, b.Describe()));
+      }
+      values.push_back(*x);
+    }
+    v->push_back(std::move(values));
+  }
+}
+
 void TomlReader::VisitEnum(const char* key, std::string* value,
                            const std::vector<std::string>& allowed, const char* doc) {
   Visit(key, value, "-", doc);
@@ -198,6 +235,15 @@ void Describer::Row(const char* key, const std::vector<std::string>& v, const ch
   std::string s;
   for (const std::string& x : v) s += (s.empty() ? "\"" : ", \"") + x + "\"";
   Add(key, "array of strings", unit, "[" + s + "]", b, doc);
+}
+
+void Describer::Row(const char* key, const std::vector<std::vector<double>>& v,
+                    const char* unit, const char* doc, Bounds b) {
+  std::string s;
+  for (const std::vector<double>& row : v) {
+    s += fmt::format("{}[{:g}]", s.empty() ? "" : ", ", fmt::join(row, ", "));
+  }
+  Add(key, "matrix (array of rows)", unit, "[" + s + "]", b, doc);
 }
 
 std::string FormatParamRows(const std::vector<ParamRow>& rows) {

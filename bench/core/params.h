@@ -46,6 +46,11 @@ inline Bounds Positive() { return {0, std::numeric_limits<double>::infinity(), t
 /// >= 0 and finite.
 inline Bounds NonNegative() { return {0, std::numeric_limits<double>::infinity(), false, true}; }
 inline Bounds Range(double lo, double hi) { return {lo, hi, false, false}; }
+/// Any finite number (not NaN, not +-inf).
+inline Bounds Finite() {
+  return {-std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(), true,
+          true};
+}
 
 template <class T>
 concept HasValidate = requires(const T& t) { t.Validate(); };
@@ -108,6 +113,10 @@ class TomlReader {
   void Read(const toml::node& node, const std::string& path, std::vector<double>* v, Bounds b);
   void Read(const toml::node& node, const std::string& path, std::vector<std::string>* v,
             Bounds b);
+  /// A matrix as an array of rows (arrays of numbers), e.g. [[1, 0.01], [0, 1]]; rows of
+  /// unequal length are an error; [] is the empty matrix. Every entry is checked against `b`.
+  void Read(const toml::node& node, const std::string& path,
+            std::vector<std::vector<double>>* v, Bounds b);
 
   template <class T>
     requires requires(T t, TomlReader* r) { t.Serialize(r); }
@@ -221,6 +230,15 @@ class TomlWriter {
     for (const std::string& x : v) a.push_back(x);
     out_->insert_or_assign(key, std::move(a));
   }
+  void Write(const char* key, const std::vector<std::vector<double>>& v) {
+    toml::array a;
+    for (const std::vector<double>& row : v) {
+      toml::array r;
+      for (double x : row) r.push_back(x);
+      a.push_back(std::move(r));
+    }
+    out_->insert_or_assign(key, std::move(a));
+  }
   template <class T>
     requires requires(T t, TomlWriter* w) { t.Serialize(w); }
   void Write(const char* key, const T& v) {
@@ -290,6 +308,8 @@ class Describer {
   void Row(const char* key, const std::vector<double>& v, const char* unit, const char* doc,
            Bounds b);
   void Row(const char* key, const std::vector<std::string>& v, const char* unit,
+           const char* doc, Bounds b);
+  void Row(const char* key, const std::vector<std::vector<double>>& v, const char* unit,
            const char* doc, Bounds b);
   template <class T>
     requires requires(T t, Describer* d) { t.Serialize(d); }
