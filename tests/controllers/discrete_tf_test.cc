@@ -80,7 +80,7 @@ TEST_CASE("discrete_tf: pid's own discretisation as a transfer function reproduc
   //   D(k) = a_d D(k-1) + b_d (e(k) - e(k-1)),  a_d = T_f/(T_f + h), b_d = K T_d/(T_f + h),
   // i.e. C(z) = K + b_i z^-1/(1 - z^-1) + b_d (1 - z^-1)/(1 - a_d z^-1), b_i = K h/T_i, over
   // the common denominator (1 - z^-1)(1 - a_d z^-1) = 1 - (1 + a_d) z^-1 + a_d z^-2.
-  const double h = 0.002, k = 8.0, ti = 0.4, td = 0.05, n = 10.0;
+  const double h = 0.002, k = 8.0, ti = 1.0, td = 0.3, n = 10.0;
   const double tf = td / n, ad = tf / (tf + h), bd = k * td / (tf + h), bi = k * h / ti;
   const std::vector<double> num = {k + bd, -k * (1 + ad) + bi - 2 * bd, k * ad - bi * ad + bd};
   const std::vector<double> den = {1, -(1 + ad), ad};
@@ -94,7 +94,8 @@ TEST_CASE("discrete_tf: pid's own discretisation as a transfer function reproduc
                       h);
   // Closed loop on a mass-spring-damper m x'' + c x' + s x = u (m = 1 kg, c = 0.5 N s/m,
   // s = 2 N/m), semi-implicit Euler with 10 sub-steps per sample; each controller drives its
-  // own copy. The reference steps at sample 20 (e(0) = 0: pid's first sample has no derivative
+  // own copy. Continuous closed loop s^3 + (0.5 + K T_d) s^2 + (2 + K) s + K/T_i: stable by
+  // Routh (2.9 * 10 > 8). The reference steps at sample 20 (e(0) = 0: pid's first sample has no derivative
   // kick by construction, the transfer function's zero initial state has none either).
   struct Plant {
     double x = 0, v = 0;
