@@ -121,7 +121,7 @@ TEST_CASE("discrete_tf: pid's own discretisation as a transfer function reproduc
   REQUIRE(plant_pid.x == Approx(1).epsilon(0).margin(1e-3));
   // Equal up to rounding: the two realisations sum the same terms in another order.
   INFO("max |u_pid - u_tf| = " << max_diff << ", max |u| = " << max_u);
-  REQUIRE(max_diff <= 1e-11 * max_u);
+  REQUIRE(max_diff <= 1e-12 * max_u);
 }
 
 TEST_CASE("discrete_tf: a first-order lag's step response is the closed form", "[discrete_tf]") {
