@@ -76,6 +76,23 @@ std::vector<std::string> ItemPlanRunner::RunItems(size_t first, size_t last, int
 }
 
 /// The absolute path of the running loopbench.
+Plan StudyPlanHeader(const std::string& kind, const std::string& study_name,
+                     const std::string& study_path, const std::vector<std::string>& overrides,
+                     const std::string& out_dir, const SlurmSettings& slurm) {
+  Plan plan;
+  plan.version = LoopbenchVersion();
+  plan.kind = kind;
+  plan.name = study_name;
+  plan.input_file = fs::absolute(study_path).lexically_normal().string();
+  plan.input_hash = FileHash(plan.input_file, "the study");
+  plan.overrides = overrides;
+  plan.folder = (fs::absolute(out_dir) / study_name).lexically_normal().string();
+  plan.binary = SelfExecutable();
+  plan.working_directory = fs::current_path().string();
+  plan.slurm = slurm;
+  return plan;
+}
+
 std::string SelfExecutable() {
   std::error_code ec;
   const fs::path p = fs::read_symlink("/proc/self/exe", ec);

@@ -70,6 +70,13 @@ int SubmitPlanCommand(Plan plan, const ClusterOptions& options);
 /// The absolute path of the running loopbench (/proc/self/exe): what the array tasks run.
 std::string SelfExecutable();
 
+/// A study plan's header (a `kind` plan of a study file): version, kind, name, the study file
+/// (absolute) and its hash, the overrides, the folder OUT/<study name>, this binary, the
+/// working directory and the Slurm settings; item_count and body are the caller's.
+Plan StudyPlanHeader(const std::string& kind, const std::string& study_name,
+                     const std::string& study_path, const std::vector<std::string>& overrides,
+                     const std::string& out_dir, const SlurmSettings& slurm);
+
 /// ConfigError for --tasks-per-job or --cpus-per-task < 1, or a --partition or --time-limit
 /// holding spaces or quotes.
 void CheckSlurmSettings(const SlurmSettings& slurm);

@@ -149,17 +149,8 @@ int MonteCarloClusterCommand(const Study& study, const StudyOptions& options,
     throw ConfigError(
         fmt::format("{}: the Monte Carlo study has no item to plan", options.study_path));
   }
-  Plan plan;
-  plan.version = LoopbenchVersion();
-  plan.kind = "montecarlo";
-  plan.name = study.name;
-  plan.input_file = fs::absolute(options.study_path).lexically_normal().string();
-  plan.input_hash = FileHash(plan.input_file, "the study");
-  plan.overrides = options.overrides;
-  plan.folder = (fs::absolute(options.out_dir) / study.name).lexically_normal().string();
-  plan.binary = SelfExecutable();
-  plan.working_directory = fs::current_path().string();
-  plan.slurm = cluster.slurm;
+  Plan plan = StudyPlanHeader("montecarlo", study.name, options.study_path, options.overrides,
+                              options.out_dir, cluster.slurm);
   plan.item_count = mc.items.size();
   plan.body = {{"study_shown", options.study_path},
                {"out_dir", options.out_dir},

@@ -251,16 +251,8 @@ int StudyClusterCommand(const StudyOptions& options, const ClusterOptions& clust
                       "run to plan; run it with --backend local to see why",
                       options.study_path));
     }
-    plan.version = LoopbenchVersion();
-    plan.kind = "study";
-    plan.name = study.name;
-    plan.input_file = fs::absolute(options.study_path).lexically_normal().string();
-    plan.input_hash = FileHash(plan.input_file, "the study");
-    plan.overrides = options.overrides;
-    plan.folder = (fs::absolute(options.out_dir) / study.name).lexically_normal().string();
-    plan.binary = SelfExecutable();
-    plan.working_directory = fs::current_path().string();
-    plan.slurm = cluster.slurm;
+    plan = StudyPlanHeader("study", study.name, options.study_path, options.overrides,
+                           options.out_dir, cluster.slurm);
     plan.item_count = runs.size();
     nlohmann::ordered_json tuned_json = nlohmann::ordered_json::array();
     for (const StudyTuned& t : tuned) tuned_json.push_back(TunedJson(t));
