@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "bench/core/error.h"
@@ -26,7 +27,16 @@ double Coefficient(const std::vector<double>& p, size_t i) {
 
 constexpr const char* kSelfRegulating =
     "the FOPTD rules (zn_step, chr, cohen_coon, imc, ist2e, gpm) need a self-regulating plant "
-    "(a finite static gain); the ultimate-gain rules (zn, tl, ...) do not";
+    "(a finite static gain) or an integrating one (an output that ends in a ramp of constant "
+    "slope)";
+
+constexpr const char* kDampingHint =
+    "; for a free inertia close an inner rate loop during the experiment, tune.foptd_damping = "
+    "D (u = step - D dy/dt, time constant J/D; kept in the tuned derivative), with tune.loops "
+    "naming every joint so the ones not stepped are damped too";
+constexpr const char* kLoopsHint =
+    "; with tune.foptd_damping the joints named in tune.loops are damped: a joint left free "
+    "swings and moves the stepped one";
 
 /// k, T_ar and G''(0)/G(0) to a model, with the checks of FoptdFromMoments.
 FoptdModel FromMoments(double k, double t_ar, double second, const std::string& what) {
@@ -63,10 +73,11 @@ FoptdModel FoptdFromMoments(const std::vector<double>& num, const std::vector<do
   if (den.empty() || std::all_of(den.begin(), den.end(), [](double c) { return c == 0; })) {
     throw ConfigError(fmt::format("{}: the denominator D(s) is zero", what));
   }
-  if (d0 == 0) {
-    throw ConfigError(
-        fmt::format("{}: integrating plant (D(0) = 0, a pole at s = 0): it has no FOPTD model; {}",
-                    what, kSelfRegulating));
+  if (d0 == 0 && d1 == 0) {
+    throw ConfigError(fmt::format(
+        "{}: D(0) = D'(0) = 0, two poles at s = 0 (a double integrator: a free inertia): its step "
+        "response ramps its rate, neither settling nor ramping at a constant slope; {}",
+        what, kSelfRegulating));
   }
   if (n0 == 0 || gain == 0) {
     throw ConfigError(fmt::format(
@@ -74,6 +85,21 @@ FoptdModel FoptdFromMoments(const std::vector<double>& num, const std::vector<do
   }
   if (!(delay >= 0) || !std::isfinite(delay)) {
     throw ConfigError(fmt::format("{}: delay = {:g} s must be >= 0 and finite", what, delay));
+  }
+  if (d0 == 0) {
+    // One pole at s = 0: the rate s G(s) = gain N(s)/(D(s)/s) is self-regulating; its static
+    // gain is the ramp's slope and its first moment the ramp's apparent dead time.
+    FoptdModel m;
+    m.integrating = true;
+    m.k = gain * n0 / d1;
+    m.l = delay + d2 / d1 - n1 / n0;
+    if (m.l < 0) {
+      throw ConfigError(fmt::format(
+          "{}: one pole at s = 0, and its rate's first moment L = {:.6g} s < 0: the ramp leads "
+          "(a zero that speeds it up), no integrating model with a dead time",
+          what, m.l));
+    }
+    return m;
   }
   // ln G = ln gain + ln N(s) - ln D(s) - delay s; at s = 0:
   //   (ln G)'  = n1/n0 - d1/d0 - delay                  = G'/G = -T_ar,
@@ -84,8 +110,41 @@ FoptdModel FoptdFromMoments(const std::vector<double>& num, const std::vector<do
   return FromMoments(k, t_ar, t2 + t_ar * t_ar, what);
 }
 
+RampFit FitRamp(const std::vector<double>& t, const std::vector<double>& y, size_t first,
+                size_t last) {
+  RampFit f;
+  last = std::min({last, t.size(), y.size()});
+  if (first + 2 > last) return f;
+  // Centred sums (numerically safe for a long, steep ramp).
+  const double count = static_cast<double>(last - first);
+  double tm = 0, ym = 0;
+  for (size_t i = first; i < last; ++i) {
+    tm += t[i];
+    ym += y[i];
+  }
+  tm /= count;
+  ym /= count;
+  double stt = 0, sty = 0;
+  for (size_t i = first; i < last; ++i) {
+    stt += (t[i] - tm) * (t[i] - tm);
+    sty += (t[i] - tm) * (y[i] - ym);
+  }
+  if (!(stt > 0)) return f;
+  f.b = sty / stt;
+  f.a = ym - f.b * tm;
+  return f;
+}
+
+double RampSlopeChange(const std::vector<double>& t, const std::vector<double>& y) {
+  const size_t n = std::min(t.size(), y.size());
+  const size_t first = n - n / 4, middle = first + (n - first) / 2;
+  const double b = FitRamp(t, y, first, n).b;
+  if (n < 8 || !(b != 0) || !std::isfinite(b)) return std::numeric_limits<double>::infinity();
+  return std::abs(FitRamp(t, y, middle, n).b - FitRamp(t, y, first, middle).b) / std::abs(b);
+}
+
 FoptdModel FoptdFromStepResponse(const std::vector<double>& t, const std::vector<double>& y,
-                                 double step, const std::string& what) {
+                                 double step, const std::string& what, bool integrating) {
   if (t.size() != y.size() || t.size() < 10) {
     throw ConfigError(fmt::format("{}: {} samples: too few for the moments", what, t.size()));
   }
@@ -93,6 +152,18 @@ FoptdModel FoptdFromStepResponse(const std::vector<double>& t, const std::vector
     throw ConfigError(fmt::format("{}: the command step {:g} must be finite and != 0", what, step));
   }
   const size_t n = t.size();
+  if (integrating) {
+    const RampFit f = FitRamp(t, y, n - n / 4, n);
+    if (!(f.b != 0) || !std::isfinite(f.b)) {
+      throw ConfigError(fmt::format(
+          "{}: the output does not ramp (final slope {:g}): no integrating model", what, f.b));
+    }
+    FoptdModel m;
+    m.integrating = true;
+    m.k = f.b / step;
+    m.l = (y.front() - f.a) / f.b - t.front();
+    return m;
+  }
   const size_t tail = std::max<size_t>(1, n / 10);
   double y_inf = 0;
   for (size_t i = n - tail; i < n; ++i) y_inf += y[i];
@@ -121,25 +192,38 @@ FoptdModel FoptdFromStepResponse(const std::vector<double>& t, const std::vector
   return FromMoments(dy / step, a1, 2 * a2, what);
 }
 
+std::string DescribeFoptdModel(const FoptdModel& m, int digits) {
+  if (m.integrating) {
+    return fmt::format("integrating k e^(-Ls)/s: k = {:.{}g} /s, L = {:.{}g} s", m.k, digits, m.l,
+                       digits);
+  }
+  return fmt::format(
+      "FOPTD k e^(-Ls)/(Ts+1): k = {:.{}g}, T = {:.{}g} s, L = {:.{}g} s (L/T = {:.4g})", m.k,
+      digits, m.t, digits, m.l, digits, m.l / m.t);
+}
+
 void CheckFoptdModel(const FoptdModel& m, const std::string& what) {
   if (!(m.k != 0) || !std::isfinite(m.k)) {
     throw ConfigError(fmt::format("{}: k = {:g} must be finite and != 0", what, m.k));
   }
-  if (!(m.t > 0) || !std::isfinite(m.t)) {
+  if (!m.integrating && (!(m.t > 0) || !std::isfinite(m.t))) {
     throw ConfigError(fmt::format("{}: T = {:g} s must be > 0 and finite", what, m.t));
   }
   if (!(m.l > 0) || !std::isfinite(m.l)) {
     throw ConfigError(fmt::format(
         "{}: L = {:g} s: the FOPTD rules need a dead time L > 0 (finite); a plant without one "
-        "(e.g. a first-order lag) divides their gains by zero",
-        what, m.l));
+        "(e.g. a first-order lag{}) divides their gains by zero",
+        what, m.l, m.integrating ? ", or a pure integrator" : ""));
   }
 }
 
 namespace {
 
 /// The step experiment on one loop (IdentifyFoptd, method "step").
+/// `all` are every loop tuned (tune.loops, or the one loop): with tune.foptd_damping each of
+/// them has its inner rate loop during the experiment, so the loops not stepped stay damped.
 FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loop,
+                                       const std::vector<TuneLoop>& all,
                                        const UltimateGainOptions& o) {
   const std::string file = ScenarioFile(base);
   const double du = o.foptd_step;
@@ -153,6 +237,7 @@ FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loo
   FoptdIdentification id;
   id.method = "step";
   id.step = du;
+  id.damping = o.foptd_damping;
   id.latency = base.controller.delay_steps * base.physics.step;
   double duration = std::min(o.duration > 0 ? o.duration : base.duration, o.max_duration);
   for (;;) {
@@ -163,9 +248,19 @@ FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loo
       s.references["r/" + p.element + "/" + p.quantity] =
           c.name == loop.u ? StepSource(0, du) : ConstantSource(0);
     }
+    OpenLoopParams open_loop;
+    if (o.foptd_damping > 0) {
+      // The inner rate loop on the loop's command: u = step - D (y_k - y_{k-1})/T_s.
+      open_loop.damping.clear();
+      for (const Channel& c : model->commands().channels()) {
+        const auto inner =
+            std::find_if(all.begin(), all.end(), [&](const TuneLoop& l) { return l.u == c.name; });
+        open_loop.damping_measurement.push_back(inner != all.end() ? inner->y : "");
+        open_loop.damping.push_back(inner != all.end() ? o.foptd_damping : 0.0);
+      }
+    }
     try {
-      s = WithController(s, "open_loop", OpenLoopParams{},
-                         "tune pid FOPTD step experiment on " + file);
+      s = WithController(s, "open_loop", open_loop, "tune pid FOPTD step experiment on " + file);
     } catch (const ConfigError& e) {
       throw ConfigError(std::string("tune pid FOPTD step experiment: ") + e.what());
     }
@@ -183,14 +278,41 @@ FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loo
       y.push_back(rec.columns[iy][i]);
     }
     id.duration = t.empty() ? 0 : t.back();
+    const std::string experiment =
+        o.foptd_damping > 0 ? fmt::format("inner-loop (tune.foptd_damping = {:g})", o.foptd_damping)
+                            : std::string("open-loop");
     const std::string where =
-        fmt::format("{} (model {}): the open-loop response of {} to a step of {:g} in {}", file,
-                    base.model.type, loop.y, du, loop.u);
+        fmt::format("{} (model {}): the {} response of {} to a step of {:g} in {}", file,
+                    base.model.type, experiment, loop.y, du, loop.u);
+    // An integrating plant: the output ends in a ramp, its slope over the last quarter's two
+    // halves the same to tune.foptd_band.
+    double slope_change = std::numeric_limits<double>::infinity();
+    const auto ramp_settled = [&]() {
+      if (y.size() < 40) return false;
+      slope_change = RampSlopeChange(t, y);
+      return slope_change <= o.foptd_band;
+    };
+    const auto integrating = [&](const std::string& how) {
+      id.model = FoptdFromStepResponse(t, y, du, where, true);
+      id.note = fmt::format(
+          "integrating (the output ramps): asymptote of the simulated {} step response "
+          "{} -> {}, step {:g} at t = 0, {:g} s ({} run{}){}: the slopes over the last "
+          "quarter's two halves differ by {:.3g} of the slope (tune.foptd_band = {:g}); slope "
+          "{:.6g}/s, crossing the start at t = {:.6g} s",
+          experiment, loop.u, loop.y, du, id.duration, id.runs, id.runs == 1 ? "" : "s", how,
+          slope_change, o.foptd_band, id.model.k * du, id.model.l);
+      return id;
+    };
     if (run.diverged) {
+      if (ramp_settled()) {
+        return integrating(fmt::format(" up to the divergence at t = {:g} s ({})", run.diverged_at,
+                                       run.diverged_channel));
+      }
       throw ConfigError(fmt::format(
-          "tune pid: {} diverged at t = {:g} s ({}): an integrating or unstable plant has no "
-          "FOPTD model; {}",
-          where, run.diverged_at, run.diverged_channel, kSelfRegulating));
+          "tune pid: {} diverged at t = {:g} s ({}) before it settled or ramped at a constant "
+          "slope: an unstable plant, or a double integrator (a free inertia), has no FOPTD model; "
+          "{}{}",
+          where, run.diverged_at, run.diverged_channel, kSelfRegulating, kDampingHint));
     }
     if (y.size() < 40) {
       throw ConfigError(
@@ -212,29 +334,36 @@ FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loo
     if (state == TrailingState::kSettled && change <= 1e-3 * range) {
       throw ConfigError(fmt::format(
           "tune pid: {} settles back where it started (final change {:.3g}, largest excursion "
-          "{:.3g}): static gain 0 (e.g. an acceleration or a rate output), no FOPTD model; {}",
-          where, dy.back(), range, kSelfRegulating));
+          "{:.3g}): static gain 0 (e.g. an acceleration or a rate output), no FOPTD model; {}; "
+          "a loop on another measurement of the plant may have one (tune.measurement, with a "
+          "tune.reference the scenario gives a source for; the measurements are: {})",
+          where, dy.back(), range, kSelfRegulating, model->measurements().Names()));
     }
     if (state == TrailingState::kSettled) {
       id.model = FoptdFromStepResponse(t, y, du, where);
       // The latency of the loop is in the response already.
       id.note = fmt::format(
-          "moments of the simulated open-loop step response: {} -> {}, step {:g} at t = 0, "
+          "moments of the simulated {} step response: {} -> {}, step {:g} at t = 0, "
           "{:g} s ({} run{}), settled: the last quarter moves {:.3g} of the largest excursion "
           "(tune.foptd_band = {:g})",
-          loop.u, loop.y, du, id.duration, id.runs, id.runs == 1 ? "" : "s",
+          experiment, loop.u, loop.y, du, id.duration, id.runs, id.runs == 1 ? "" : "s",
           motion.peak_to_peak / range, o.foptd_band);
       return id;
     }
+    if (range > 0 && ramp_settled()) return integrating("");
     if (duration >= o.max_duration) {
       throw ConfigError(fmt::format(
           "tune pid: {} {} at t = {:g} s (tune.max_duration): over the last quarter it is {}, "
           "moving by {:.4g} of its largest excursion {:.4g} (settled means at most "
-          "tune.foptd_band = {:g}); an integrating plant never settles: {} (a slow plant: give "
-          "a larger tune.max_duration; a noisy one: a larger tune.foptd_band)",
+          "tune.foptd_band = {:g}), and its slope over the quarter's two halves differs by {:.4g} "
+          "(a ramp of constant slope, an integrating plant, by at most tune.foptd_band); a double "
+          "integrator (a free inertia) does neither: {}{} (a slow plant: give a larger "
+          "tune.max_duration; a noisy or nonlinear one, e.g. a robot whose inertia changes with "
+          "its pose: a larger tune.foptd_band)",
           where, range > 0 ? "is still moving" : "has not moved", id.duration,
           range > 0 ? TrailingStateName(state) : "at rest",
-          range > 0 ? motion.peak_to_peak / range : 0.0, range, o.foptd_band, kSelfRegulating));
+          range > 0 ? motion.peak_to_peak / range : 0.0, range, o.foptd_band, slope_change,
+          kSelfRegulating, o.foptd_damping > 0 ? kLoopsHint : kDampingHint));
     }
     duration = std::min(4 * duration, o.max_duration);
   }
@@ -247,13 +376,19 @@ std::vector<FoptdIdentification> IdentifyFoptd(const Scenario& base,
   ValidateUltimateGainOptions(options);
   const std::string file = ScenarioFile(base);
   std::string method = options.foptd;
-  if (method == "auto") method = base.model.type == "lti" ? "moments" : "step";
+  if (method == "auto") {
+    method = base.model.type == "lti" && options.foptd_damping == 0 ? "moments" : "step";
+  }
   std::vector<FoptdIdentification> out;
-  for (const UltimateGainOptions& o : PerLoopOptions(base, options)) {
-    const TuneLoop loop = ResolveTuneLoop(base, o);
+  const std::vector<UltimateGainOptions> per_loop = PerLoopOptions(base, options);
+  std::vector<TuneLoop> loops;
+  for (const UltimateGainOptions& o : per_loop) loops.push_back(ResolveTuneLoop(base, o));
+  for (size_t i = 0; i < per_loop.size(); ++i) {
+    const UltimateGainOptions& o = per_loop[i];
+    const TuneLoop& loop = loops[i];
     FoptdIdentification id;
     if (method == "step") {
-      id = StepIdentification(base, loop, o);
+      id = StepIdentification(base, loop, loops, o);
     } else if (method == "moments") {
       if (base.model.type != "lti") {
         throw ConfigError(fmt::format(
@@ -270,15 +405,20 @@ std::vector<FoptdIdentification> IdentifyFoptd(const Scenario& base,
                                   fmt::format("tune.foptd = moments on {} (lti)", file));
       id.note = fmt::format(
           "method of moments (Li et al. 2012, eqs. 9-12) of the lti plant num [{}] / den [{}], "
-          "dead time {:g} s{}",
+          "dead time {:g} s{}{}",
           fmt::join(tf.num, ", "), fmt::join(tf.den, ", "), p.delay,
-          id.latency > 0 ? fmt::format(" + controller latency {:g} s", id.latency) : std::string());
+          id.latency > 0 ? fmt::format(" + controller latency {:g} s", id.latency) : std::string(),
+          id.model.integrating ? "; one pole at s = 0: the integrating model k e^(-Ls)/s, k and "
+                                 "L the static gain and first moment of the rate s G(s)"
+                               : "");
     } else {
       id.method = "given";
       id.model = FoptdModel{o.foptd_k, o.foptd_t, o.foptd_l};
       id.note = "given: tune.foptd_k, tune.foptd_t, tune.foptd_l";
     }
-    CheckFoptdModel(id.model, fmt::format("tune pid: FOPTD model of {} ({})", loop.y, id.method));
+    CheckFoptdModel(id.model, fmt::format("tune pid: {}: {} model of {} -> {} ({})", file,
+                                          id.model.integrating ? "integrating" : "FOPTD", loop.u,
+                                          loop.y, id.method));
     id.reference = loop.r;
     id.measurement = loop.y;
     id.command = loop.u;

@@ -112,6 +112,25 @@ PidGains PidGainsFromFoptd(const PidRule& rule, const FoptdModel& model, std::st
   return g;
 }
 
+PidGains WithInnerDamping(PidGains g, double damping, const std::string& rule) {
+  if (!(g.k > 0) || !std::isfinite(g.k)) {
+    throw ConfigError(fmt::format(
+        "rule {}: K = {:g}: the inner damping D = {:g} (tune.foptd_damping) folds into the PID "
+        "as T_d + D/K, which needs K > 0 (a plant of negative gain: tune without it)",
+        rule, g.k, damping));
+  }
+  g.td += damping / g.k;
+  return g;
+}
+
+std::string DescribeRule(const PidRule& rule, const FoptdModel& model) {
+  if (rule.kind == PidRuleKind::kFoptd && model.integrating) {
+    return fmt::format("rule {} ({}, its limit T -> inf on the integrating model): {}", rule.name,
+                       rule.integrating_structure, rule.integrating_formula);
+  }
+  return fmt::format("rule {} ({}): {}", rule.name, rule.structure, rule.formula);
+}
+
 PidGains PidGainsFromFoptd(const std::string& rule, const FoptdModel& model, std::string* warning) {
   return PidGainsFromFoptd(FindPidRule(rule), model, warning);
 }

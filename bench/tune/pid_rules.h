@@ -28,8 +28,9 @@ enum class PidRuleKind {
   kFoptd,         ///< A FOPTD model k, T, L: a formula (a function).
 };
 
-/// A FOPTD rule's formula: the settings for the model (k, T > 0, L > 0: CheckFoptdModel);
-/// sets `*warning` when the model is outside the range the rule was derived for ("" = none).
+/// A FOPTD rule's formula: the settings for the model (k, T > 0, L > 0: CheckFoptdModel; or an
+/// integrating model: the rule's limit T -> inf, ConfigError where it has none); sets
+/// `*warning` when the model is outside the range the rule was derived for ("" = none).
 using FoptdRuleFunction = PidGains (*)(const FoptdModel& model, std::string* warning);
 
 /// A tuning rule. Ultimate gain: K = k_factor K_u, T_i = ti_factor T_u, T_d = td_factor T_u
@@ -43,6 +44,9 @@ struct PidRule {
   std::string source;                                 ///< Where the numbers are published.
   PidRuleKind kind = PidRuleKind::kUltimateGain;
   FoptdRuleFunction foptd = nullptr;  ///< FOPTD rules only.
+  /// FOPTD rules: the structure and formula of the limit T -> inf (k/T fixed) the rule takes on
+  /// an integrating model k e^{-Ls}/s; "" = the rule has none (refused).
+  std::string integrating_structure{}, integrating_formula{};
 };
 
 /// The ultimate-gain rules: zn, zn_pi, zn_p (Yakub et al. 2012 Table 2 form, Luyben's ZN
@@ -69,6 +73,15 @@ PidGains PidGainsFromFoptd(const PidRule& rule, const FoptdModel& model,
                            std::string* warning = nullptr);
 PidGains PidGainsFromFoptd(const std::string& rule, const FoptdModel& model,
                            std::string* warning = nullptr);
+
+/// `g` with the inner rate loop u -= D dy/dt of a damped step experiment folded in: T_d + D/K
+/// (with c = 0 the PID's derivative acts on the measurement, so the law is the same). `rule`
+/// names it in the ConfigError for K <= 0.
+PidGains WithInnerDamping(PidGains g, double damping, const std::string& rule);
+
+/// "rule NAME (STRUCTURE): FORMULA" of `rule` as it applies to `model` (a FOPTD rule on an
+/// integrating model: its limit, "the integrating limit" said).
+std::string DescribeRule(const PidRule& rule, const FoptdModel& model);
 
 /// The IMC filter time T_f of Li et al. (2012) eq. (8), fitted for zero overshoot:
 /// p1 L^3 + p2 L^2 + p3 L + p4 for L <= 100 s, L/2 above (p1 = -1.7385e-5, p2 = 3.0807e-3,

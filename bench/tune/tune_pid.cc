@@ -103,18 +103,29 @@ PidTuning TuneFoptd(const Scenario& base, const PidRule& rule, const UltimateGai
   }
   for (const FoptdIdentification& id : t.models) {
     std::string warning;
-    t.gains.push_back(PidGainsFromFoptd(t.rule, id.model, &warning));
+    PidGains g = PidGainsFromFoptd(t.rule, id.model, &warning);
+    if (id.damping > 0) g = WithInnerDamping(g, id.damping, t.rule.name);
+    t.gains.push_back(g);
     t.warnings.push_back(warning);
-    provenance.push_back(fmt::format(
-        "FOPTD k e^(-Ls)/(Ts+1): k = {:.8g}, T = {:.8g} s, L = {:.8g} s by {}, loop {} -> {} -> "
-        "{}",
-        id.model.k, id.model.t, id.model.l, id.method, id.reference, id.measurement, id.command));
+    provenance.push_back(fmt::format("{} by {}, loop {} -> {} -> {}",
+                                     DescribeFoptdModel(id.model, 8), id.method, id.reference,
+                                     id.measurement, id.command));
     provenance.push_back(id.note);
+    if (id.damping > 0) {
+      provenance.push_back(fmt::format(
+          "the experiment's inner rate loop u = step - {:g} dy/dt is kept: T_d = the rule's T_d "
+          "+ D/K",
+          id.damping));
+    }
     if (!warning.empty()) provenance.push_back("warning: " + warning);
   }
   t.params = TunedPidParams(t.models, t.gains);
-  provenance.push_back(
-      fmt::format("rule {} ({}): {}", t.rule.name, t.rule.structure, t.rule.formula));
+  for (size_t i = 0; i < t.models.size(); ++i) {
+    // One line per form in use (an integrating loop takes the rule's limit).
+    if (i == 0 || t.models[i].model.integrating != t.models[0].model.integrating) {
+      provenance.push_back(DescribeRule(t.rule, t.models[i].model));
+    }
+  }
   provenance.push_back(fmt::format("source: {}", t.rule.source));
   provenance.push_back(
       "1-DOF PID, derivative on the measurement, no derivative filter (b = 1, c = 0, n = inf)");
@@ -194,13 +205,18 @@ nlohmann::ordered_json FoptdLoopJson(const FoptdIdentification& id) {
   nlohmann::ordered_json j;
   j["loop"] = {
       {"reference", id.reference}, {"measurement", id.measurement}, {"command", id.command}};
-  nlohmann::ordered_json f = {{"k", num(id.model.k)}, {"t", num(id.model.t)},
-                              {"l", num(id.model.l)}, {"method", id.method},
-                              {"note", id.note},      {"latency", num(id.latency)}};
+  nlohmann::ordered_json f = {{"form", id.model.integrating ? "integrating" : "foptd"},
+                              {"k", num(id.model.k)},
+                              {"t", num(id.model.t)},
+                              {"l", num(id.model.l)},
+                              {"method", id.method},
+                              {"note", id.note},
+                              {"latency", num(id.latency)}};
   if (id.method == "step") {
     f["step"] = num(id.step);
     f["duration"] = num(id.duration);
     f["runs"] = id.runs;
+    f["damping"] = num(id.damping);
   }
   j["foptd"] = std::move(f);
   return j;
@@ -238,6 +254,10 @@ nlohmann::ordered_json PidTuneJson(const Scenario& base, const PidTuning& t) {
     if (t.models.size() == 1) {
       j.update(FoptdLoopJson(t.models.front()));
       j["rule"] = rule;
+      if (t.models.front().model.integrating) {
+        j["rule"]["structure"] = t.rule.integrating_structure;
+        j["rule"]["formula"] = t.rule.integrating_formula;
+      }
       j["gains"] = GainsJson(t.gains.front());
       j["warning"] = t.warnings.front();
       return j;
@@ -246,6 +266,7 @@ nlohmann::ordered_json PidTuneJson(const Scenario& base, const PidTuning& t) {
     ordered_json loops = ordered_json::array();
     for (size_t i = 0; i < t.models.size(); ++i) {
       ordered_json l = FoptdLoopJson(t.models[i]);
+      if (t.models[i].model.integrating) l["rule_form"] = DescribeRule(t.rule, t.models[i].model);
       l["gains"] = GainsJson(t.gains[i]);
       l["warning"] = t.warnings[i];
       loops.push_back(std::move(l));
@@ -295,12 +316,11 @@ TuneOutcome TuneForStudy(const TuneRequest& request, const UltimateGainOptions& 
   for (size_t i = 0; i < t.models.size(); ++i) {
     const FoptdIdentification& m = t.models[i];
     const PidGains& g = t.gains[i];
-    out.summary += fmt::format(
-        "{} {}FOPTD k = {:.5g}, T = {:.5g} s, L = {:.5g} s ({}) -> k = {:.5g}, ti = {:.5g} s, "
-        "td = {:.5g} s{}",
-        i == 0 ? "" : ";", t.models.size() > 1 ? SplitChannelName(m.reference).element + " " : "",
-        m.model.k, m.model.t, m.model.l, m.method, g.k, g.ti, g.td,
-        t.warnings[i].empty() ? std::string() : " (warning: " + t.warnings[i] + ")");
+    out.summary +=
+        fmt::format("{} {}{} ({}) -> k = {:.5g}, ti = {:.5g} s, td = {:.5g} s{}", i == 0 ? "" : ";",
+                    t.models.size() > 1 ? SplitChannelName(m.reference).element + " " : "",
+                    DescribeFoptdModel(m.model, 5), m.method, g.k, g.ti, g.td,
+                    t.warnings[i].empty() ? std::string() : " (warning: " + t.warnings[i] + ")");
     if (request.progress && !t.warnings[i].empty()) request.progress("warning: " + t.warnings[i]);
   }
   for (size_t i = 0; i < t.results.size(); ++i) {
@@ -323,13 +343,9 @@ TunerEntry PidTunerEntry() {
       "ultimate gain K_u, T_u (P-only gain search or relay) + a Ziegler-Nichols / "
       "Tyreus-Luyben rule, or a FOPTD model (moments, step response or given) + a rule of "
       "Li et al. (2012) Table 1 -> pid",
-      {{"rule",
-        "tuning rule: " + AllowedList(PidRuleNames()) + " (bench/tune/README.md)",
-        "zn",
-        false,
-        [](const std::string& rule) { FindPidRule(rule); }}},
-      TuneForStudy,
-      [](const TuneCommand& c, const UltimateGainOptions& o) {
+      {{"rule", "tuning rule: " + AllowedList(PidRuleNames()) + " (bench/tune/README.md)", "zn",
+        false, [](const std::string& rule) { FindPidRule(rule); }}},
+      TuneForStudy, [](const TuneCommand& c, const UltimateGainOptions& o) {
         return RunTunePid(c.scenario_path, c.overrides, c.settings.at("rule"), o, c.out_dir);
       });
   e.check_on_scenario = [](const std::vector<std::string>& options, const Scenario& base) {

@@ -65,14 +65,11 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
   verdicts.Pass();
   for (size_t i = 0; i < t.models.size(); ++i) {
     const FoptdIdentification& m = t.models[i];
-    fmt::print(
-        "  FOPTD k e^(-Ls)/(Ts+1): k = {:.7g}, T = {:.7g} s, L = {:.7g} s (L/T = {:.4g}; "
-        "{}; loop {} -> {} -> {})\n  {}\n",
-        m.model.k, m.model.t, m.model.l, m.model.l / m.model.t, m.method, m.reference,
-        m.measurement, m.command, m.note);
+    fmt::print("  {} ({}; loop {} -> {} -> {})\n  {}\n", DescribeFoptdModel(m.model, 7), m.method,
+               m.reference, m.measurement, m.command, m.note);
     const PidGains& g = t.gains[i];
-    fmt::print("  rule {} ({}): {}\n  -> k = {:.7g}, ti = {:.7g} s, td = {:.7g} s\n", t.rule.name,
-               t.rule.structure, t.rule.formula, g.k, g.ti, g.td);
+    fmt::print("  {}\n  -> k = {:.7g}, ti = {:.7g} s, td = {:.7g} s\n",
+               DescribeRule(t.rule, m.model), g.k, g.ti, g.td);
     if (!t.warnings[i].empty()) fmt::print("  warning: {}\n", t.warnings[i]);
   }
   for (size_t i = 0; i < t.results.size(); ++i) {
@@ -90,8 +87,8 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
   j.update(PidTuneJson(base, t));
 
   // Verification: the scenario with the tuned controller.
-  const Scenario tuned = WithController(base, t.controller.controller,
-                                        stage.target().string() + "/controller.toml");
+  const Scenario tuned =
+      WithController(base, t.controller.controller, stage.target().string() + "/controller.toml");
   const RunResult run = RunScenario(tuned, "");
   const Summary sum = Evaluate(tuned, run);
   WriteRunFolder(tuned, sum, dir + "/verify");

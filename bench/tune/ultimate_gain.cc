@@ -7,10 +7,10 @@
 #include <memory>
 
 #include "bench/core/error.h"
-#include "bench/tune/tune_error.h"
 #include "bench/core/signal.h"
 #include "bench/record/recorder.h"
 #include "bench/run/runner.h"
+#include "bench/tune/tune_error.h"
 #include "bench/tune/tune_options.h"
 #include "bench/tune/ultimate_gain_steps.h"
 #include "models/registry.h"
@@ -52,6 +52,12 @@ void UltimateGainOptions::Validate() const {
       }
     }
   }
+  if (foptd_damping != 0 && foptd != "step" && foptd != "auto") {
+    throw ConfigError(
+        fmt::format("tune.foptd_damping = {:g}: the inner rate loop is part of the step experiment "
+                    "(tune.foptd = step or auto), not of tune.foptd = {}",
+                    foptd_damping, foptd));
+  }
   if (foptd_step == 0) {
     throw ConfigError("tune.foptd_step = 0: the step of the FOPTD step experiment must be != 0");
   }
@@ -63,9 +69,7 @@ void UltimateGainOptions::Validate() const {
   }
 }
 
-void ValidateUltimateGainOptions(const UltimateGainOptions& options) {
-  CheckTuneOptions(options);
-}
+void ValidateUltimateGainOptions(const UltimateGainOptions& options) { CheckTuneOptions(options); }
 
 std::string ScenarioFile(const Scenario& s) {
   return s.source_file.empty() ? s.name : s.source_file;
@@ -74,9 +78,9 @@ std::string ScenarioFile(const Scenario& s) {
 std::unique_ptr<Model> BaseModel(const Scenario& base) {
   const ModelEntry entry = FindModel(base.model.type);
   try {
-    return MakeModel(entry, base.model.params,
-                     ModelBuild{base.physics.engine, base.physics.step, base.physics.options,
-                                base.seed});
+    return MakeModel(
+        entry, base.model.params,
+        ModelBuild{base.physics.engine, base.physics.step, base.physics.options, base.seed});
   } catch (const ConfigError& e) {
     throw ConfigError(
         fmt::format("{}: [model] {}: {}", ScenarioFile(base), base.model.type, e.what()));
@@ -184,6 +188,15 @@ TuneLoop ResolveTuneLoop(const Scenario& base, const UltimateGainOptions& o) {
   if (rp.role != "r" || rp.element.empty() || rp.quantity.empty()) {
     throw ConfigError(fmt::format(
         "tune.reference = '{}': expected a reference channel r/<element>/<quantity>", loop.r));
+  }
+  if (!base.references.contains(loop.r)) {
+    std::string refs;
+    for (const auto& [name, spec] : base.references) refs += (refs.empty() ? "" : ", ") + name;
+    throw ConfigError(fmt::format(
+        "{}: tune.reference = '{}': the scenario has no source for it under [references] "
+        "(references: {}); the tuned controller is verified on the scenario, which needs one: "
+        "add [references.\"{}\"] (e.g. type = \"constant\") or tune another reference",
+        ScenarioFile(base), loop.r, refs.empty() ? "(none)" : refs, loop.r));
   }
   loop.y = o.measurement.empty() ? "y/" + rp.element + "/" + rp.quantity : o.measurement;
   ys.Require(loop.y, "tune.measurement");

@@ -69,6 +69,12 @@ struct UltimateGainOptions {
   /// step: the response counts as settled when its last quarter moves at most this fraction
   /// of the output's change (-); raise it above the noise for plants with measurement noise.
   double foptd_band = 1e-6;
+  /// step: damping D of an inner rate loop closed during the experiment, u = step - D dy/dt
+  /// (backward difference at the controller period), for a plant that is a free inertia (a
+  /// double integrator: its open-loop step neither settles nor ramps). The model is that of
+  /// the damped plant, and D is folded into the tuned PID's derivative (T_d + D/K: the same
+  /// law, the derivative acting on the measurement). 0 = no inner loop.
+  double foptd_damping = 0;
 
   template <class A>
   void Serialize(A* a) {
@@ -101,7 +107,8 @@ struct UltimateGainOptions {
              "hysteresis of the peak detector; 0 = 1e-7 of the response's range (raise it "
              "above the measurement noise)",
              NonNegative());
-    a->Visit("reference", &reference, "-", "the loop's reference r/E/q; \"\" = the first "
+    a->Visit("reference", &reference, "-",
+             "the loop's reference r/E/q; \"\" = the first "
              "reference with a measurement y/E/q");
     a->Visit("measurement", &measurement, "-", "the loop's measurement; \"\" = y/E/q");
     a->Visit("command", &command, "-", "the loop's command; \"\" = the command of element E");
@@ -130,6 +137,11 @@ struct UltimateGainOptions {
              "foptd=step: settled when the last quarter of the response moves at most this "
              "fraction of the output's change (raise it above the measurement noise)",
              Bounds{0, 0.5, true, false});
+    a->Visit("foptd_damping", &foptd_damping, "u*s/y",
+             "foptd=step: damping D of an inner rate loop during the experiment (u = step - D "
+             "dy/dt), folded into the tuned derivative (T_d + D/K); for a free inertia (a "
+             "double integrator); 0 = none",
+             NonNegative());
   }
   /// Cross-field checks: k_max > k_min, finite step and bias. Throws ConfigError naming
   /// `tune.<key>` and its value.
@@ -154,7 +166,7 @@ std::vector<UltimateGainOptions> PerLoopOptions(const Scenario& base,
 
 /// One closed-loop experiment of the search.
 struct UltimateGainExperiment {
-  double k = 0;                ///< P gain (gain search) or relay amplitude d (relay).
+  double k = 0;  ///< P gain (gain search) or relay amplitude d (relay).
   /// decaying | sustained | growing | saturated (an oscillation held by the command's limit
   /// after the transient: counted as growing) | limit_cycle (relay).
   std::string classification;

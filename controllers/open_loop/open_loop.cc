@@ -12,6 +12,31 @@ void OpenLoop::Configure(const ControllerSetup& setup) {
   scale_ = PerLoop(params_.scale, m, "scale");
   offset_ = PerLoop(params_.offset, m, "offset");
   reference_.assign(m, -1);
+  damped_.assign(m, -1);
+  damping_gain_.assign(m, 0.0);
+  previous_.assign(m, 0.0);
+  const std::vector<std::string>& dm = params_.damping_measurement;
+  if (!dm.empty()) {
+    if (dm.size() != static_cast<size_t>(m)) {
+      throw ConfigError(fmt::format(
+          "controller.params.damping_measurement: {} channel(s) given for {} command(s) ({}); "
+          "give one per command (\"\" = none)",
+          dm.size(), m, setup.commands.Names()));
+    }
+    const std::vector<double> d = PerLoop(params_.damping, m, "damping");
+    for (int i = 0; i < m; ++i) {
+      if (dm[i].empty()) continue;
+      damped_[i] = setup.measurements.Find(dm[i]);
+      if (damped_[i] < 0) {
+        throw ConfigError(fmt::format(
+            "controller.params.damping_measurement[{}] = '{}': no such measurement; the "
+            "measurements are: {}",
+            i, dm[i], setup.measurements.Names()));
+      }
+      damping_gain_[i] = d[i] / setup.period;
+    }
+  }
+  first_ = true;
   for (int i = 0; i < m; ++i) {
     const ChannelName cu = SplitChannelName(setup.commands[i].name);
     const std::string name = "r/" + cu.element + "/" + cu.quantity;
@@ -29,8 +54,16 @@ void OpenLoop::Configure(const ControllerSetup& setup) {
 void OpenLoop::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& y,
                     const Eigen::Ref<const Eigen::VectorXd>& r, Eigen::Ref<Eigen::VectorXd> u) {
   for (size_t i = 0; i < reference_.size(); ++i) {
-    u[static_cast<Eigen::Index>(i)] = scale_[i] * r[reference_[i]] + offset_[i];
+    double v = scale_[i] * r[reference_[i]] + offset_[i];
+    if (damped_[i] >= 0) {
+      const double yk = y[damped_[i]];
+      if (first_) previous_[i] = yk;
+      v -= damping_gain_[i] * (yk - previous_[i]);
+      previous_[i] = yk;
+    }
+    u[static_cast<Eigen::Index>(i)] = v;
   }
+  first_ = false;
 }
 
 }  // namespace lb

@@ -72,12 +72,17 @@ TEST_CASE("cli tune pid: bad FOPTD input exits 2 naming the key", "[cli][tune][f
                     "foptd_k=1", "--tune", "foptd_t=0", "--tune", "foptd_l=20", "--out", out}),
                {"tune.foptd_t"});
   }
-  SECTION("step identification on an integrating plant") {
+  SECTION("step identification on a double integrator") {
+    CheckExit2(Cli({"tune", "pid", s, "--rule", "imc", "--tune", "foptd=step", "--tune",
+                    "max_duration=400", "--set", "model.params.den=[1.0, 0.0, 0.0]", "--out", out}),
+               {"y/plant/output", "u/plant/input", "still moving", "double integrator",
+                "tune.foptd_damping", "self-regulating", "foptd_lti.toml"});
+  }
+  SECTION("step identification on a pure integrator: no dead time") {
     CheckExit2(
-        Cli({"tune", "pid", s, "--rule", "imc", "--tune", "foptd=step", "--tune",
-             "max_duration=400", "--set", "model.params.den=[1.0, 0.0]", "--set",
-             "model.params.delay=0.0", "--out", out}),
-        {"y/plant/output", "u/plant/input", "still moving", "self-regulating", "foptd_lti.toml"});
+        Cli({"tune", "pid", s, "--rule", "imc", "--tune", "foptd=step", "--set",
+             "model.params.den=[1.0, 0.0]", "--set", "model.params.delay=0.0", "--out", out}),
+        {"y/plant/output", "u/plant/input", "foptd_lti.toml", "L = ", "pure integrator"});
   }
   CHECK_FALSE(std::filesystem::exists(out + "/foptd_lti/tune_pid/controller.toml"));
 }

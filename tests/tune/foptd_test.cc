@@ -84,9 +84,19 @@ TEST_CASE("foptd: the moments of an exact FOPTD plant give it back", "[tune][fop
 }
 
 TEST_CASE("foptd: plants without a FOPTD model are refused, saying why", "[tune][foptd]") {
-  CHECK_THROWS_WITH(FoptdFromMoments({1.0}, {1, 0}, 0, 1, "plant 1/s"),
-                    Contains("plant 1/s") && Contains("integrating") &&
-                        Contains("self-regulating") && Contains("zn"));
+  // 1/s is integrating without a lag: L = 0, which the rules cannot use.
+  const FoptdModel integrator = FoptdFromMoments({1.0}, {1, 0}, 0, 1, "plant 1/s");
+  CHECK(integrator.integrating);
+  CHECK(integrator.l == 0);
+  CHECK_THROWS_WITH(CheckFoptdModel(integrator, "plant 1/s"),
+                    Contains("plant 1/s") && Contains("L = 0") && Contains("pure integrator"));
+  // A ramp that leads: (2s + 1)/(s (s + 1)), L = 1 - 2 < 0.
+  CHECK_THROWS_WITH(FoptdFromMoments({2, 1}, {1, 1, 0}, 0, 1, "the lead"),
+                    Contains("the lead") && Contains("one pole at s = 0") && Contains("< 0"));
+  // Two integrators.
+  CHECK_THROWS_WITH(FoptdFromMoments({1.0}, {1, 0, 0}, 0, 1, "the inertia"),
+                    Contains("the inertia") && Contains("double integrator") &&
+                        Contains("self-regulating") && Contains("integrating one"));
   // Lightly damped poles: T^2 = G''(0)/G(0) - T_ar^2 < 0.
   CHECK_THROWS_WITH(FoptdFromMoments({1.0}, {1, 0.2, 1}, 0, 1, "the resonance"),
                     Contains("the resonance") && Contains("T^2") && Contains("not FOPTD-like"));
@@ -161,17 +171,127 @@ TEST_CASE("foptd: the step identification runs on a multibody model too", "[tune
   CHECK(b.model.l == Approx(exact.l).epsilon(0.05));
 }
 
-TEST_CASE("foptd: an integrating or non-settling plant has no step identification",
+TEST_CASE("foptd: an integrating plant gets the integrating model, by moments and by step",
           "[tune][foptd]") {
-  const Scenario integrating = LtiPlant("num = [1.0]\nden = [1.0, 0.0]", 50);
-  CHECK_THROWS_WITH(IdentifyFoptd(integrating, Options({"foptd=step", "max_duration=200"})),
+  // G = 2 e^{-0.5 s}/(s (3 s + 1)): the rate 2 e^{-0.5 s}/(3 s + 1) has static gain 2 and first
+  // moment 0.5 + 3 s, so the ramp's asymptote is 2 (t - 3.5) per unit step.
+  const FoptdModel m = FoptdFromMoments({2.0}, {3, 1, 0}, 0.5, 1);
+  CHECK(m.integrating);
+  CHECK(std::abs(m.k - 2) < 1e-14);
+  CHECK(std::abs(m.l - 3.5) < 1e-14);
+  CHECK(m.t == 0);
+  const Scenario s = LtiPlant("num = [2.0]\nden = [3.0, 1.0, 0.0]\ndelay = 0.5", 50);
+  const FoptdIdentification moments = IdentifyFoptd(s, Options({})).front();
+  CHECK(moments.method == "moments");
+  CHECK(moments.model.integrating);
+  CHECK_THAT(moments.note, Contains("one pole at s = 0"));
+  const FoptdIdentification step = IdentifyFoptd(s, Options({"foptd=step"})).front();
+  CHECK(step.model.integrating);
+  // At 50 s the slope over the last quarter still changes by ~e^{-37/3} ~ 4e-6: one longer run.
+  CHECK(step.runs == 2);
+  CHECK(RampSlopeChange({0, 1, 2, 3, 4, 5, 6, 7, 8, 9}, {1, 3, 5, 7, 9, 11, 13, 15, 17, 19}) == 0);
+  CHECK(step.model.k == Approx(2).epsilon(1e-6));
+  CHECK(step.model.l == Approx(3.5).epsilon(1e-6));
+  CHECK_THAT(step.note, Contains("integrating") && Contains("slope"));
+  // The same from FoptdFromStepResponse on the closed form, sampled every 1 ms for 120 s.
+  std::vector<double> t, y;
+  for (int i = 0; i <= 120000; ++i) {
+    const double ti = i * 1e-3, tau = std::max(0.0, ti - 0.5);
+    t.push_back(ti);
+    y.push_back(3 * 2 * (tau - 3 * (1 - std::exp(-tau / 3))));  // step 3
+  }
+  const FoptdModel fit = FoptdFromStepResponse(t, y, 3, "closed form", true);
+  CHECK(fit.k == Approx(2).epsilon(1e-8));
+  CHECK(fit.l == Approx(3.5).epsilon(1e-7));
+}
+
+TEST_CASE("foptd: what neither settles nor ramps with a lag has no model", "[tune][foptd]") {
+  // A pure integrator ramps from the start: L = 0 divides the rules' gains by zero.
+  const Scenario integrator = LtiPlant("num = [1.0]\nden = [1.0, 0.0]", 50);
+  CHECK_THROWS_WITH(IdentifyFoptd(integrator, Options({"foptd=step"})),
+                    Contains("y/plant/output") && Contains("L = ") && Contains("pure integrator"));
+  CHECK_THROWS_WITH(IdentifyFoptd(integrator, Options({})), Contains("pure integrator"));
+  // A double integrator: its rate ramps. The moments name it; the step experiment says what
+  // it saw and how to close an inner rate loop.
+  CHECK_THROWS_WITH(FoptdFromMoments({1.0}, {1, 0, 0}, 0, 1),
+                    Contains("double integrator") && Contains("D'(0) = 0"));
+  const Scenario inertia = LtiPlant("num = [1.0]\nden = [2.0, 0.0, 0.0]\ndelay = 0.1", 20);
+  CHECK_THROWS_WITH(IdentifyFoptd(inertia, Options({"foptd=step", "max_duration=80"})),
                     Contains("y/plant/output") && Contains("u/plant/input") &&
-                        Contains("still moving") && Contains("self-regulating") && Contains("zn"));
-  // By the moments it is named integrating straight away.
-  CHECK_THROWS_WITH(IdentifyFoptd(integrating, Options({})),
-                    Contains("integrating") && Contains("foptd_lti.toml"));
+                        Contains("still moving") && Contains("double integrator") &&
+                        Contains("tune.foptd_damping") && Contains("self-regulating"));
   // A zero step identifies nothing.
   CHECK_THROWS_WITH(Options({"foptd_step=0"}), Contains("tune.foptd_step = 0"));
+  // The inner loop is the step experiment's.
+  CHECK_THROWS_WITH(Options({"foptd=moments", "foptd_damping=1"}),
+                    Contains("tune.foptd_damping") && Contains("tune.foptd = moments"));
+}
+
+TEST_CASE("foptd: a free inertia is identified inside an inner rate loop, kept in the PID",
+          "[tune][foptd]") {
+  // 1/(2 s^2) with a 0.1 s dead time inside the inner loop u = step - D dy/dt (D = 4): the rate
+  // responds as R(s) = e^{-0.1 s}/(2 s + 4 e^{-0.1 s}), so k = R(0) = 1/D = 0.25 /s and
+  // L = -R'(0)/R(0) = 0.1 + (2 - 4 * 0.1)/4 = J/D = 0.5 s (the delay in the loop cancels to
+  // first order), up to the lag of order h of the sampled, held loop (h = 1 ms).
+  const Scenario inertia = LtiPlant("num = [1.0]\nden = [2.0, 0.0, 0.0]\ndelay = 0.1", 20, 1e-3);
+  const FoptdIdentification id =
+      IdentifyFoptd(inertia, Options({"foptd_damping=4"})).front();  // auto: step, not moments
+  CHECK(id.method == "step");
+  CHECK(id.damping == 4);
+  CHECK(id.model.integrating);
+  CHECK(id.model.k == Approx(0.25).epsilon(1e-6));
+  CHECK(id.model.l == Approx(0.5).epsilon(2e-3));
+  CHECK_THAT(id.note, Contains("inner-loop (tune.foptd_damping = 4)"));
+  // The tuned PID: the rule's settings with D/K added to T_d.
+  const PidTuning t = TunePid(inertia, "zn_step", Options({"foptd_damping=4"}));
+  REQUIRE(t.gains.size() == 1);
+  const double k = 1.2 / (id.model.k * id.model.l);
+  CHECK(t.gains[0].k == Approx(k).epsilon(1e-12));
+  CHECK(t.gains[0].ti == Approx(2 * id.model.l).epsilon(1e-12));
+  CHECK(t.gains[0].td == Approx(id.model.l / 2 + 4 / k).epsilon(1e-12));
+  // The closed loop on the free inertia is stable: s^3 2 + K T_d s^2 + K s + K/T_i (Routh:
+  // a2 a1 > a3 a0), with margin.
+  const double a2 = k * t.gains[0].td, a1 = k, a0 = k / t.gains[0].ti;
+  CHECK(a2 * a1 > 2 * a0 * 2);
+}
+
+TEST_CASE("foptd: each rule on an integrating model is its FOPTD formula's limit T -> inf",
+          "[tune][foptd]") {
+  // k e^{-Ls}/(Ts+1) with k/T = k_v fixed: at T = 1e9 L the FOPTD settings agree with the
+  // integrating ones to ~L/T (an absent integral, T_i = 0, is the limit of 1/T_i -> 0).
+  const double kv = 0.7, l = 0.3;
+  FoptdModel integrating;
+  integrating.integrating = true;
+  integrating.k = kv;
+  integrating.l = l;
+  const double big = 1e9 * l;
+  const FoptdModel near{kv * big, big, l};
+  for (const char* rule : {"zn_step", "chr", "cohen_coon", "imc", "gpm"}) {
+    INFO(rule);
+    const PidGains a = PidGainsFromFoptd(rule, integrating);
+    const PidGains b = PidGainsFromFoptd(rule, near);
+    CHECK(a.k == Approx(b.k).epsilon(1e-6));
+    CHECK(a.td == Approx(b.td).epsilon(1e-6));
+    if (a.ti == 0) {
+      CHECK(l / b.ti < 1e-6);  // the FOPTD T_i grows with T
+    } else {
+      CHECK(a.ti == Approx(b.ti).epsilon(1e-6));
+    }
+  }
+  // Written out: Z-N's reaction curve, and the GPM P that has both margins.
+  CHECK(PidGainsFromFoptd("zn_step", integrating).k == Approx(1.2 / (kv * l)).epsilon(1e-15));
+  const PidGains gpm = PidGainsFromFoptd("gpm", integrating);
+  CHECK(gpm.ti == 0);
+  CHECK(gpm.k == Approx(kPi / (6 * kv * l)).epsilon(1e-14));
+  // On kv e^{-Ls}/s the P loop crosses -180 deg at w = pi/(2L), where |L(jw)| = 1/3, and unity
+  // at w = K kv, where the phase margin is pi/2 - K kv L = 60 deg.
+  CHECK(gpm.k * kv / (kPi / (2 * l)) == Approx(1.0 / 3).epsilon(1e-14));
+  CHECK(kPi / 2 - gpm.k * kv * l == Approx(kPi / 3).epsilon(1e-14));
+  // IST2E has no limit: refused, naming the rules that have one.
+  CHECK_THROWS_WITH(PidGainsFromFoptd("ist2e", integrating),
+                    Contains("no integrating form") && Contains("zn_step"));
+  // The rule's description names the limit's structure.
+  CHECK_THAT(DescribeRule(FindPidRule("chr"), integrating), Contains("PD") && Contains("limit"));
 }
 
 TEST_CASE("foptd: each rule's settings at one FOPTD point, formulas written out here",
@@ -203,7 +323,12 @@ TEST_CASE("foptd: each rule's settings at one FOPTD point, formulas written out 
     CHECK_FALSE(rule.source.empty());
     std::string warning = "unset";
     const PidGains g = PidGainsFromFoptd(rule, m, &warning);
-    CHECK(warning.empty());
+    if (row.rule == std::string("imc") && l < 18) {
+      // Below the chapter's dead times the T_f fit's 5.64 s dominates: said.
+      CHECK_THAT(warning, Contains("imc: L = ") && Contains("T_f fit of eq. (8)"));
+    } else {
+      CHECK(warning.empty());
+    }
     CHECK(g.k == Approx(row.kp).epsilon(1e-12));
     CHECK(g.ti == Approx(row.ti).epsilon(1e-12));
     CHECK(g.td == Approx(row.td).margin(1e-12));
@@ -363,8 +488,9 @@ TEST_CASE("foptd: TunePid and the tuner table run the FOPTD rules", "[tune][fopt
   request.progress = [&](const std::string& line) { lines.push_back(line); };
   const TuneOutcome out = pid.tune(request);
   CHECK(out.tuned.controller.type == "pid");
-  CHECK_THAT(out.summary, Contains("FOPTD k = 1, T = 20 s, L = 200 s (given)") &&
-                              Contains("warning") && Contains("outside 0.1 <= L/T <= 1"));
+  CHECK_THAT(out.summary,
+             Contains("FOPTD k e^(-Ls)/(Ts+1): k = 1, T = 20 s, L = 200 s (L/T = 10) (given)") &&
+                 Contains("warning") && Contains("outside 0.1 <= L/T <= 1"));
   CHECK(out.json["foptd"]["method"] == "given");
   CHECK_THAT(out.json["warning"].get<std::string>(), Contains("L/T = 10"));
   REQUIRE(lines.size() == 1);
