@@ -48,5 +48,37 @@ TEST_CASE("open_loop: a command without a matching reference is an error", "[ope
       Catch::Contains("controller.params.scale"));
 }
 
+TEST_CASE("open_loop: damping subtracts D times the measurement's backward-difference rate",
+          "[open_loop]") {
+  ControllerSetup s = TorqueSetup();
+  s.measurements.Add(Ch("y/joint1/angle", "rad"));
+  s.measurements.Add(Ch("y/joint2/angle", "rad"));
+  // Joint 1 damped by 4 on its angle, joint 2 not.
+  Driver d(std::make_unique<OpenLoop>(ReadParams<OpenLoopParams>(
+               "damping_measurement = [\"y/joint1/angle\", \"\"]\ndamping = [4, 0]\n")),
+           s);
+  d.r() << 3, 100, 1.5;
+  d.y() << 0.2, 7;
+  // No kick at the first sample: the past value is the first one.
+  CHECK(d.StepVectors() == Eigen::Vector2d(1.5, 3));
+  d.y() << 0.25, 9;
+  const Eigen::VectorXd u = d.StepVectors();
+  CHECK(u[0] == Approx(1.5 - 4 * (0.25 - 0.2) / 0.01).epsilon(1e-14));
+  CHECK(u[1] == 3);
+  // Reset forgets the past sample.
+  d.controller().Reset();
+  d.y() << 1.0, 0;
+  CHECK(d.StepVectors()[0] == 1.5);
+  // One measurement per command, each a measurement of the model.
+  CHECK_THROWS_WITH(
+      OpenLoop(ReadParams<OpenLoopParams>("damping_measurement = [\"y/joint1/angle\"]\n"))
+          .Configure(s),
+      Catch::Contains("damping_measurement") && Catch::Contains("1 channel(s) given for 2"));
+  CHECK_THROWS_WITH(
+      OpenLoop(ReadParams<OpenLoopParams>("damping_measurement = [\"y/joint9/angle\", \"\"]\n"))
+          .Configure(s),
+      Catch::Contains("y/joint9/angle") && Catch::Contains("y/joint2/angle"));
+}
+
 }  // namespace
 }  // namespace lb
