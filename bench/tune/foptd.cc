@@ -34,6 +34,9 @@ constexpr const char* kDampingHint =
     "; for a free inertia close an inner rate loop during the experiment, tune.foptd_damping = "
     "D (u = step - D dy/dt, time constant J/D; kept in the tuned derivative), with tune.loops "
     "naming every joint so the ones not stepped are damped too";
+constexpr const char* kStrongDampingHint =
+    "; with tune.foptd_damping the sampled rate loop itself is unstable when D T_s/J exceeds "
+    "about 2 (T_s the controller period, J the inertia): give a smaller tune.foptd_damping";
 constexpr const char* kLoopsHint =
     "; with tune.foptd_damping the joints named in tune.loops are damped: a joint left free "
     "swings and moves the stepped one";
@@ -144,7 +147,8 @@ double RampSlopeChange(const std::vector<double>& t, const std::vector<double>& 
 }
 
 FoptdModel FoptdFromStepResponse(const std::vector<double>& t, const std::vector<double>& y,
-                                 double step, const std::string& what, bool integrating) {
+                                 double step, const std::string& what, bool integrating,
+                                 double* rate_lag_squared) {
   if (t.size() != y.size() || t.size() < 10) {
     throw ConfigError(fmt::format("{}: {} samples: too few for the moments", what, t.size()));
   }
@@ -162,6 +166,15 @@ FoptdModel FoptdFromStepResponse(const std::vector<double>& t, const std::vector
     m.integrating = true;
     m.k = f.b / step;
     m.l = (y.front() - f.a) / f.b - t.front();
+    if (rate_lag_squared) {
+      // (2/b) ∫ (y - asymptote) dt by the trapezoidal rule.
+      double area = 0;
+      for (size_t i = 1; i < n; ++i) {
+        const double e0 = y[i - 1] - (f.a + f.b * t[i - 1]), e1 = y[i] - (f.a + f.b * t[i]);
+        area += 0.5 * (t[i] - t[i - 1]) * (e0 + e1);
+      }
+      *rate_lag_squared = 2 * area / f.b - m.l * m.l;
+    }
     return m;
   }
   const size_t tail = std::max<size_t>(1, n / 10);
@@ -220,11 +233,25 @@ void CheckFoptdModel(const FoptdModel& m, const std::string& what) {
 namespace {
 
 /// The step experiment on one loop (IdentifyFoptd, method "step").
+/// "; the experiment keeps the scenario's disturbances (...)": for a step response that is not
+/// FOPTD-like, a disturbance acting during the experiment is a likely cause. "" without any.
+std::string DisturbanceHint(const Scenario& base) {
+  if (base.disturbances.empty()) return "";
+  std::vector<std::string> names;
+  for (const auto& [name, spec] : base.disturbances) names.push_back(name);
+  return fmt::format(
+      "; the experiment keeps the scenario's disturbances ({}), and one acting during it is read "
+      "as part of the response: zero it for the experiment (e.g. --set "
+      "'disturbances.\"{}\".amplitude=0')",
+      fmt::join(names, ", "), names.front());
+}
+
 /// `all` are every loop tuned (tune.loops, or the one loop): with tune.foptd_damping each of
 /// them has its inner rate loop during the experiment, so the loops not stepped stay damped.
 FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loop,
                                        const std::vector<TuneLoop>& all,
-                                       const UltimateGainOptions& o) {
+                                       const UltimateGainOptions& o,
+                                       const std::function<void(const std::string&)>& progress) {
   const std::string file = ScenarioFile(base);
   const double du = o.foptd_step;
   if (du < loop.u_min || du > loop.u_max || 0 < loop.u_min || 0 > loop.u_max) {
@@ -293,14 +320,37 @@ FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loo
       return slope_change <= o.foptd_band;
     };
     const auto integrating = [&](const std::string& how) {
-      id.model = FoptdFromStepResponse(t, y, du, where, true);
+      double t2 = 0;
+      id.model = FoptdFromStepResponse(t, y, du, where, true, &t2);
+      const double t_ar = id.model.l;
+      const double lag = t2 > 0 ? std::sqrt(t2) : 0.0, rate_delay = t_ar - lag;
+      if (o.foptd_damping > 0 && !(t2 > 0)) {
+        throw ConfigError(fmt::format(
+            "tune pid: {}: the rate oscillates before it settles (its moments give T^2 = {:.4g} "
+            "s^2 <= 0): tune.foptd_damping = {:g} is too strong for the plant's dead time or the "
+            "controller period (the inner loop J s + D e^(-tau s) rings as D tau/J nears pi/2); "
+            "give a smaller tune.foptd_damping",
+            where, t2, o.foptd_damping));
+      }
+      if (o.foptd_damping > 0 && rate_delay > 0.25 * t_ar) {
+        id.warning = fmt::format(
+            "the inner loop (tune.foptd_damping = {:g}) hides a dead time: the rate's own "
+            "moments give a lag {:.4g} s and a dead time {:.4g} s inside the loop, while the "
+            "ramp's asymptote gives L = {:.4g} s (= J/D, whatever the dead time); the rules "
+            "see less delay than the plant has: a smaller D (J/D well above the dead time) "
+            "keeps it small",
+            o.foptd_damping, lag, rate_delay, t_ar);
+      }
       id.note = fmt::format(
           "integrating (the output ramps): asymptote of the simulated {} step response "
           "{} -> {}, step {:g} at t = 0, {:g} s ({} run{}){}: the slopes over the last "
           "quarter's two halves differ by {:.3g} of the slope (tune.foptd_band = {:g}); slope "
-          "{:.6g}/s, crossing the start at t = {:.6g} s",
+          "{:.6g}/s, crossing the start at t = {:.6g} s{}",
           experiment, loop.u, loop.y, du, id.duration, id.runs, id.runs == 1 ? "" : "s", how,
-          slope_change, o.foptd_band, id.model.k * du, id.model.l);
+          slope_change, o.foptd_band, id.model.k * du, id.model.l,
+          t2 > 0
+              ? fmt::format(" (the rate: a lag {:.4g} s and a dead time {:.4g} s)", lag, rate_delay)
+              : std::string(" (the rate rings: no lag of its own)"));
       return id;
     };
     if (run.diverged) {
@@ -312,7 +362,8 @@ FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loo
           "tune pid: {} diverged at t = {:g} s ({}) before it settled or ramped at a constant "
           "slope: an unstable plant, or a double integrator (a free inertia), has no FOPTD model; "
           "{}{}",
-          where, run.diverged_at, run.diverged_channel, kSelfRegulating, kDampingHint));
+          where, run.diverged_at, run.diverged_channel, kSelfRegulating,
+          o.foptd_damping > 0 ? kStrongDampingHint : kDampingHint));
     }
     if (y.size() < 40) {
       throw ConfigError(
@@ -340,7 +391,11 @@ FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loo
           where, dy.back(), range, kSelfRegulating, model->measurements().Names()));
     }
     if (state == TrailingState::kSettled) {
-      id.model = FoptdFromStepResponse(t, y, du, where);
+      try {
+        id.model = FoptdFromStepResponse(t, y, du, where);
+      } catch (const ConfigError& e) {
+        throw ConfigError(e.what() + DisturbanceHint(base));
+      }
       // The latency of the loop is in the response already.
       id.note = fmt::format(
           "moments of the simulated {} step response: {} -> {}, step {:g} at t = 0, "
@@ -356,23 +411,35 @@ FoptdIdentification StepIdentification(const Scenario& base, const TuneLoop& loo
           "tune pid: {} {} at t = {:g} s (tune.max_duration): over the last quarter it is {}, "
           "moving by {:.4g} of its largest excursion {:.4g} (settled means at most "
           "tune.foptd_band = {:g}), and its slope over the quarter's two halves differs by {:.4g} "
-          "(a ramp of constant slope, an integrating plant, by at most tune.foptd_band); a double "
-          "integrator (a free inertia) does neither: {}{} (a slow plant: give a larger "
+          "(a ramp of constant slope, an integrating plant, by at most tune.foptd_band); {} "
+          "does neither: {}{} (a slow plant: give a larger "
           "tune.max_duration; a noisy or nonlinear one, e.g. a robot whose inertia changes with "
           "its pose: a larger tune.foptd_band)",
           where, range > 0 ? "is still moving" : "has not moved", id.duration,
           range > 0 ? TrailingStateName(state) : "at rest",
           range > 0 ? motion.peak_to_peak / range : 0.0, range, o.foptd_band, slope_change,
-          kSelfRegulating, o.foptd_damping > 0 ? kLoopsHint : kDampingHint));
+          o.foptd_damping > 0 ? "the plant inside the inner rate loop"
+                              : "a double integrator (a free inertia)",
+          kSelfRegulating,
+          o.foptd_damping > 0 ? std::string(kLoopsHint) + kStrongDampingHint : kDampingHint));
     }
-    duration = std::min(4 * duration, o.max_duration);
+    const double next = std::min(4 * duration, o.max_duration);
+    if (progress) {
+      progress(fmt::format(
+          "step run {}: {:g} s, {} -> {} {} (the last quarter moves {:.3g} of the largest "
+          "excursion, its slope changes by {:.3g}; tune.foptd_band = {:g}): next {:g} s",
+          id.runs, id.duration, loop.u, loop.y, range > 0 ? TrailingStateName(state) : "at rest",
+          range > 0 ? motion.peak_to_peak / range : 0.0, slope_change, o.foptd_band, next));
+    }
+    duration = next;
   }
 }
 
 }  // namespace
 
-std::vector<FoptdIdentification> IdentifyFoptd(const Scenario& base,
-                                               const UltimateGainOptions& options) {
+std::vector<FoptdIdentification> IdentifyFoptd(
+    const Scenario& base, const UltimateGainOptions& options,
+    const std::function<void(const std::string&)>& progress) {
   ValidateUltimateGainOptions(options);
   const std::string file = ScenarioFile(base);
   std::string method = options.foptd;
@@ -388,7 +455,7 @@ std::vector<FoptdIdentification> IdentifyFoptd(const Scenario& base,
     const TuneLoop& loop = loops[i];
     FoptdIdentification id;
     if (method == "step") {
-      id = StepIdentification(base, loop, loops, o);
+      id = StepIdentification(base, loop, loops, o, progress);
     } else if (method == "moments") {
       if (base.model.type != "lti") {
         throw ConfigError(fmt::format(

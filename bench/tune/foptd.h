@@ -5,6 +5,7 @@
 /// eqs. 9-12), or from a simulated open-loop step response of any scenario. Methods, accuracy
 /// and conventions: bench/tune/README.md ("FOPTD rules").
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -54,9 +55,12 @@ FoptdModel FoptdFromMoments(const std::vector<double>& num, const std::vector<do
 /// the last quarter of the samples is its asymptote; k = b/step, L = T_ar = (y_0 - a)/b - t_0,
 /// the first moment of the rate (1 - rate/b integrates to the asymptote's offset). Throws
 /// ConfigError for a slope 0.
+/// `rate_lag_squared` (integrating; may be null) gets T^2 of the rate's own moments,
+/// G''(0)/G(0) - T_ar^2 with G''(0)/G(0) = (2/b) ∫ (y - a - b t) dt: the lag T and dead time
+/// T_ar - T of the rate if it is > 0, an oscillating rate if not.
 FoptdModel FoptdFromStepResponse(const std::vector<double>& t, const std::vector<double>& y,
                                  double step, const std::string& what = "the step response",
-                                 bool integrating = false);
+                                 bool integrating = false, double* rate_lag_squared = nullptr);
 
 /// The least-squares line y = a + b t over the samples [first, last).
 struct RampFit {
@@ -89,6 +93,8 @@ struct FoptdIdentification {
   /// step: damping D of the experiment's inner rate loop (tune.foptd_damping; 0 = none): the
   /// model is the damped plant's, and the tuned PID adds D/K to T_d.
   double damping = 0;
+  /// What the identification warns of ("" = nothing), e.g. a dead time the inner loop hides.
+  std::string warning;
   double duration = 0;  ///< step: s simulated in the last run.
   int runs = 0;         ///< step: runs made (each longer until the response settled).
 };
@@ -108,7 +114,10 @@ struct FoptdIdentification {
 /// Throws ConfigError naming the option, the plant and the channel: moments on a non-lti
 /// plant, a plant whose output neither settles nor ramps (a double integrator: a free inertia),
 /// a step outside the command's range, a model that is not FOPTD-like.
-std::vector<FoptdIdentification> IdentifyFoptd(const Scenario& base,
-                                               const UltimateGainOptions& options);
+/// `progress` (may be null) gets a line per step run that did not conclude (its length, what
+/// the output did, the next run's length).
+std::vector<FoptdIdentification> IdentifyFoptd(
+    const Scenario& base, const UltimateGainOptions& options,
+    const std::function<void(const std::string&)>& progress = nullptr);
 
 }  // namespace lb

@@ -123,12 +123,23 @@ PidGains WithInnerDamping(PidGains g, double damping, const std::string& rule) {
   return g;
 }
 
-std::string DescribeRule(const PidRule& rule, const FoptdModel& model) {
-  if (rule.kind == PidRuleKind::kFoptd && model.integrating) {
-    return fmt::format("rule {} ({}, its limit T -> inf on the integrating model): {}", rule.name,
-                       rule.integrating_structure, rule.integrating_formula);
+RuleForm RuleFormFor(const PidRule& rule, const FoptdModel& model, double damping) {
+  RuleForm f;
+  f.limit = rule.kind == PidRuleKind::kFoptd && model.integrating;
+  f.structure = f.limit ? rule.integrating_structure : rule.structure;
+  f.formula = f.limit ? rule.integrating_formula : rule.formula;
+  if (damping > 0) {
+    if (f.structure == "P") f.structure = "PD";
+    if (f.structure == "PI") f.structure = "PID";
+    f.formula += fmt::format("; then T_d + D/K, the inner damping D = {:g} kept", damping);
   }
-  return fmt::format("rule {} ({}): {}", rule.name, rule.structure, rule.formula);
+  return f;
+}
+
+std::string DescribeRule(const PidRule& rule, const FoptdModel& model, double damping) {
+  const RuleForm f = RuleFormFor(rule, model, damping);
+  return fmt::format("rule {} ({}{}): {}", rule.name, f.structure,
+                     f.limit ? ", its limit T -> inf on the integrating model" : "", f.formula);
 }
 
 PidGains PidGainsFromFoptd(const std::string& rule, const FoptdModel& model, std::string* warning) {

@@ -79,9 +79,16 @@ PidGains PidGainsFromFoptd(const std::string& rule, const FoptdModel& model,
 /// names it in the ConfigError for K <= 0.
 PidGains WithInnerDamping(PidGains g, double damping, const std::string& rule);
 
-/// "rule NAME (STRUCTURE): FORMULA" of `rule` as it applies to `model` (a FOPTD rule on an
-/// integrating model: its limit, "the integrating limit" said).
-std::string DescribeRule(const PidRule& rule, const FoptdModel& model);
+/// The structure and formula of `rule` as it applies to `model` with the inner damping
+/// `damping` (tune.foptd_damping; 0 = none): on an integrating model a FOPTD rule's limit; with
+/// damping the derivative D/K added (P -> PD, PI -> PID).
+struct RuleForm {
+  std::string structure, formula;
+  bool limit = false;  ///< The rule's limit T -> inf on an integrating model.
+};
+RuleForm RuleFormFor(const PidRule& rule, const FoptdModel& model, double damping);
+/// "rule NAME (STRUCTURE[, its limit T -> inf on the integrating model]): FORMULA" of RuleFormFor.
+std::string DescribeRule(const PidRule& rule, const FoptdModel& model, double damping = 0);
 
 /// The IMC filter time T_f of Li et al. (2012) eq. (8), fitted for zero overshoot:
 /// p1 L^3 + p2 L^2 + p3 L + p4 for L <= 100 s, L/2 above (p1 = -1.7385e-5, p2 = 3.0807e-3,

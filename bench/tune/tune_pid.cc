@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "bench/core/error.h"
@@ -93,10 +94,11 @@ namespace {
 
 /// TunePid for a FOPTD rule.
 PidTuning TuneFoptd(const Scenario& base, const PidRule& rule, const UltimateGainOptions& options,
-                    std::vector<std::string> provenance) {
+                    std::vector<std::string> provenance,
+                    const std::function<void(const std::string&)>& on_note) {
   PidTuning t;
   t.rule = rule;
-  t.models = IdentifyFoptd(base, options);
+  t.models = IdentifyFoptd(base, options, on_note);
   if (t.models.size() > 1) {
     provenance.push_back(fmt::format(
         "decentralized: loops {} identified one at a time, the other commands 0", options.loops));
@@ -104,6 +106,7 @@ PidTuning TuneFoptd(const Scenario& base, const PidRule& rule, const UltimateGai
   for (const FoptdIdentification& id : t.models) {
     std::string warning;
     PidGains g = PidGainsFromFoptd(t.rule, id.model, &warning);
+    if (!id.warning.empty()) warning = warning.empty() ? id.warning : id.warning + "; " + warning;
     if (id.damping > 0) g = WithInnerDamping(g, id.damping, t.rule.name);
     t.gains.push_back(g);
     t.warnings.push_back(warning);
@@ -122,8 +125,9 @@ PidTuning TuneFoptd(const Scenario& base, const PidRule& rule, const UltimateGai
   t.params = TunedPidParams(t.models, t.gains);
   for (size_t i = 0; i < t.models.size(); ++i) {
     // One line per form in use (an integrating loop takes the rule's limit).
-    if (i == 0 || t.models[i].model.integrating != t.models[0].model.integrating) {
-      provenance.push_back(DescribeRule(t.rule, t.models[i].model));
+    const std::string form = DescribeRule(t.rule, t.models[i].model, t.models[i].damping);
+    if (std::find(provenance.begin(), provenance.end(), form) == provenance.end()) {
+      provenance.push_back(form);
     }
   }
   provenance.push_back(fmt::format("source: {}", t.rule.source));
@@ -136,13 +140,16 @@ PidTuning TuneFoptd(const Scenario& base, const PidRule& rule, const UltimateGai
 }  // namespace
 
 PidTuning TunePid(const Scenario& base, const std::string& rule, const UltimateGainOptions& options,
-                  const UltimateGainProgress& progress, const PidLoopProgress& on_loop) {
+                  const UltimateGainProgress& progress, const PidLoopProgress& on_loop,
+                  const std::function<void(const std::string&)>& on_note) {
   PidTuning t;
   t.rule = FindPidRule(rule);
   std::vector<std::string> provenance = {
       fmt::format("[controller] tuned by `loopbench tune pid` on scenario '{}' ({})", base.name,
                   base.source_file.empty() ? "built in code" : base.source_file)};
-  if (t.rule.kind == PidRuleKind::kFoptd) return TuneFoptd(base, t.rule, options, provenance);
+  if (t.rule.kind == PidRuleKind::kFoptd) {
+    return TuneFoptd(base, t.rule, options, provenance, on_note);
+  }
   if (options.foptd != "auto") {
     throw ConfigError(fmt::format(
         "tune.foptd = {}: the FOPTD model is for the FOPTD rules ({}); rule {} is computed from "
@@ -254,10 +261,9 @@ nlohmann::ordered_json PidTuneJson(const Scenario& base, const PidTuning& t) {
     if (t.models.size() == 1) {
       j.update(FoptdLoopJson(t.models.front()));
       j["rule"] = rule;
-      if (t.models.front().model.integrating) {
-        j["rule"]["structure"] = t.rule.integrating_structure;
-        j["rule"]["formula"] = t.rule.integrating_formula;
-      }
+      const RuleForm form = RuleFormFor(t.rule, t.models.front().model, t.models.front().damping);
+      j["rule"]["structure"] = form.structure;
+      j["rule"]["formula"] = form.formula;
       j["gains"] = GainsJson(t.gains.front());
       j["warning"] = t.warnings.front();
       return j;
@@ -266,7 +272,8 @@ nlohmann::ordered_json PidTuneJson(const Scenario& base, const PidTuning& t) {
     ordered_json loops = ordered_json::array();
     for (size_t i = 0; i < t.models.size(); ++i) {
       ordered_json l = FoptdLoopJson(t.models[i]);
-      if (t.models[i].model.integrating) l["rule_form"] = DescribeRule(t.rule, t.models[i].model);
+      const RuleForm form = RuleFormFor(t.rule, t.models[i].model, t.models[i].damping);
+      l["rule"] = {{"structure", form.structure}, {"formula", form.formula}};
       l["gains"] = GainsJson(t.gains[i]);
       l["warning"] = t.warnings[i];
       loops.push_back(std::move(l));

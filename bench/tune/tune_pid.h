@@ -56,10 +56,10 @@ using PidLoopProgress = std::function<void(size_t, const std::string&)>;
 /// (provenance: the model, its method, the warning). Throws ConfigError as PerLoopOptions,
 /// FindUltimateGain, IdentifyFoptd and FindPidRule, and for tune.foptd with an ultimate-gain
 /// rule.
-PidTuning TunePid(const Scenario& base, const std::string& rule,
-                  const UltimateGainOptions& options,
+PidTuning TunePid(const Scenario& base, const std::string& rule, const UltimateGainOptions& options,
                   const UltimateGainProgress& progress = nullptr,
-                  const PidLoopProgress& on_loop = nullptr);
+                  const PidLoopProgress& on_loop = nullptr,
+                  const std::function<void(const std::string&)>& on_note = nullptr);
 
 /// tune.json of `loopbench tune pid` without the verification: scenario, file, method; for one
 /// loop: loop, ku, tu, bracket, note, rule, gains, experiments (the log); for several: rule and

@@ -2,7 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "bench/record/recorder.h"
 #include "bench/run/evaluate.h"
@@ -13,6 +17,71 @@
 #include "bench/tune/tune_pid.h"
 
 namespace lb {
+namespace {
+
+/// What the verification run says of each tuned loop, beyond the scenario's own checks.
+struct LoopVerdicts {
+  std::vector<std::string> problems;  ///< Failed: the loop is unstable or never got there.
+  std::vector<std::string> warnings;  ///< Printed: the loop did not settle at the end.
+};
+
+/// Per tuned loop (r -> y) of the verification run:
+///  - its error |r - y| grows at the end: the mean over the run's last quarter is more than twice
+///    that over the quarter before and more than 2 % of the largest |r| (any size when r is 0
+///    throughout) -> a problem (unstable, or leaving its operating range);
+///  - where r changed over the run (a step of dr): a final error above dr/2 is a problem (the loop
+///    did not get there, e.g. stalled in friction), above 2 % of dr a warning (not settled at the
+///    end of the scenario).
+/// A slowly converging loop or a sustained oscillation is not a problem.
+LoopVerdicts VerifyLoops(const Recording& rec, const PidTuning& t) {
+  std::vector<std::pair<std::string, std::string>> loops;
+  for (const FoptdIdentification& m : t.models) loops.emplace_back(m.reference, m.measurement);
+  for (const UltimateGainResult& r : t.results) loops.emplace_back(r.reference, r.measurement);
+  LoopVerdicts out;
+  const size_t n = rec.rows();
+  if (n < 8) return out;
+  for (const auto& [r, y] : loops) {
+    const int ir = rec.Find(r), iy = rec.Find(y);
+    if (ir < 0 || iy < 0) continue;
+    const std::vector<double>& rv = rec.columns[ir];
+    const std::vector<double>& yv = rec.columns[iy];
+    double third = 0, last = 0, r_max = 0;
+    const size_t q3 = n / 2, q4 = n - n / 4;
+    for (size_t i = 0; i < n; ++i) {
+      const double e = std::abs(rv[i] - yv[i]);
+      r_max = std::max(r_max, std::abs(rv[i]));
+      if (i >= q3 && i < q4) third += e;
+      if (i >= q4) last += e;
+    }
+    third /= static_cast<double>(q4 - q3);
+    last /= static_cast<double>(n - q4);
+    if (last > 2 * third && last > 0.02 * r_max) {
+      out.problems.push_back(fmt::format(
+          "the loop {} -> {} is not stable in the scenario: its error |r - y| grows at the end "
+          "(mean {:.4g} over the last quarter of the run, {:.4g} over the quarter before)",
+          r, y, last, third));
+      continue;
+    }
+    const double dr = rv.back() - rv.front();
+    const double e_end = rv.back() - yv.back();
+    if (dr == 0 || !std::isfinite(dr)) continue;
+    const double share = std::abs(e_end / dr);
+    const std::string what = fmt::format(
+        "the loop {} -> {} ends {:.3g} % of its reference change {:.4g} away from it "
+        "(r - y = {:.4g} at t = {:g} s)",
+        r, y, 100 * share, dr, e_end, rec.time.back());
+    if (share > 0.5) {
+      out.problems.push_back(what +
+                             ": it did not get there (stalled, e.g. in friction, or too "
+                             "slow for the scenario's duration)");
+    } else if (share > 0.02) {
+      out.warnings.push_back(what + ": not settled within 2 % at the end of the run");
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 int RunTunePid(const std::string& scenario_path, const std::vector<std::string>& overrides,
                const std::string& rule_name, const UltimateGainOptions& options,
@@ -53,7 +122,8 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
       n = 0;
     };
     t = TunePid(base, rule_name, options, print,
-                options.loops.empty() ? nullptr : PidLoopProgress(loop_header));
+                options.loops.empty() ? nullptr : PidLoopProgress(loop_header),
+                [](const std::string& line) { fmt::print("  {}\n", line); });
   } catch (const NoDesignError& e) {
     // The experiments ran and found no ultimate gain: a result (exit 1), kept in tune.json.
     nlohmann::ordered_json j = JsonVersionFields();
@@ -68,8 +138,10 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
     fmt::print("  {} ({}; loop {} -> {} -> {})\n  {}\n", DescribeFoptdModel(m.model, 7), m.method,
                m.reference, m.measurement, m.command, m.note);
     const PidGains& g = t.gains[i];
-    fmt::print("  {}\n  -> k = {:.7g}, ti = {:.7g} s, td = {:.7g} s\n",
-               DescribeRule(t.rule, m.model), g.k, g.ti, g.td);
+    fmt::print("  {}\n  -> k = {:.7g}, ti = {}, td = {:.7g} s\n",
+               DescribeRule(t.rule, m.model, m.damping), g.k,
+               g.ti == 0 ? std::string("0 (no integral action)") : fmt::format("{:.7g} s", g.ti),
+               g.td);
     if (!t.warnings[i].empty()) fmt::print("  warning: {}\n", t.warnings[i]);
   }
   for (size_t i = 0; i < t.results.size(); ++i) {
@@ -93,11 +165,18 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
   const Summary sum = Evaluate(tuned, run);
   WriteRunFolder(tuned, sum, dir + "/verify");
   JudgeRun(sum, where + "/verify", &verdicts);
-  j["verify"] = {{"status", sum.status}, {"diverged", run.diverged}};
+  const LoopVerdicts loops = run.diverged ? LoopVerdicts{} : VerifyLoops(run.recording, t);
+  for (const std::string& p : loops.problems) verdicts.Fail(where + "/verify", p);
+  j["verify"] = {{"status", sum.status},
+                 {"diverged", run.diverged},
+                 {"problems", loops.problems},
+                 {"warnings", loops.warnings}};
   j["passed"] = verdicts.exit_code() == kExitOk;
   WriteFileAtomically(dir + "/tune.json", j.dump(2) + "\n");
   stage.Commit();
   fmt::print("  verify: {}\n", OneLineResult(sum));
+  for (const std::string& p : loops.problems) fmt::print("  verify: {}\n", p);
+  for (const std::string& w : loops.warnings) fmt::print("  verify: warning: {}\n", w);
   fmt::print("  -> {}/\n", stage.target().string());
   fmt::print("{}\n", verdicts.SummaryLine());
   return verdicts.exit_code();

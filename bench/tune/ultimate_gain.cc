@@ -167,6 +167,12 @@ TuneLoop ResolveTuneLoop(const Scenario& base, const UltimateGainOptions& o) {
   const SignalLayout& us = model->commands();
   TuneLoop loop;
   loop.r = o.reference;
+  if (loop.r.empty() && !o.measurement.empty()) {
+    // The measurement's own reference: y/E/q is compared with r/E/q, never with another
+    // element's reference by default.
+    const ChannelName mp = SplitChannelName(o.measurement);
+    loop.r = "r/" + mp.element + "/" + mp.quantity;
+  }
   if (loop.r.empty()) {
     for (const auto& [name, spec] : base.references) {
       const ChannelName p = SplitChannelName(name);

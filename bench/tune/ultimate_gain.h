@@ -108,8 +108,8 @@ struct UltimateGainOptions {
              "above the measurement noise)",
              NonNegative());
     a->Visit("reference", &reference, "-",
-             "the loop's reference r/E/q; \"\" = the first "
-             "reference with a measurement y/E/q");
+             "the loop's reference r/E/q; \"\" = the reference of tune.measurement's element "
+             "and quantity, else the first reference with a measurement y/E/q");
     a->Visit("measurement", &measurement, "-", "the loop's measurement; \"\" = y/E/q");
     a->Visit("command", &command, "-", "the loop's command; \"\" = the command of element E");
     a->Visit("loops", &loops, "-",

@@ -51,6 +51,30 @@ TEST_CASE("cli tune pid --rule imc on a FOPTD plant: a stable tuned loop", "[cli
   CHECK(m["plant.overshoot"].get<double>() < 5);
 }
 
+TEST_CASE("cli tune pid: a tuned loop that grows in the verification run fails it",
+          "[cli][tune][foptd]") {
+  // IST2E at L/T = 10 (the chapter's L > T point) gives T_i < 0: the loop runs away, which the
+  // scenario's own metrics (a settling time measured against the last sample) do not show.
+  const std::string out = CaseDir("tune_foptd_growing");
+  const CliResult r =
+      Cli({"tune", "pid", std::string(LB_SOURCE_DIR) + "/bench/scenarios/foptd_step.toml", "--rule",
+           "ist2e", "--set", "model.params.delay=200", "--set", "model.params.den=[20.0, 1.0]",
+           "--out", out});
+  INFO(r.output);
+  CHECK(r.code == 1);
+  CHECK(Contains(r.output, "r/plant/output -> y/plant/output is not stable"));
+  const nlohmann::json j = ReadJson(out + "/foptd_step/tune_pid/tune.json");
+  CHECK(j["passed"] == false);
+  CHECK(j["verify"]["problems"].size() == 1);
+  // The stable L < T point passes, nothing flagged.
+  const CliResult ok =
+      Cli({"tune", "pid", std::string(LB_SOURCE_DIR) + "/bench/scenarios/foptd_step.toml", "--rule",
+           "ist2e", "--out", out + "_ok"});
+  INFO(ok.output);
+  CHECK(ok.code == 0);
+  CHECK(ReadJson(out + "_ok/foptd_step/tune_pid/tune.json")["verify"]["problems"].empty());
+}
+
 TEST_CASE("cli tune pid: bad FOPTD input exits 2 naming the key", "[cli][tune][foptd][config]") {
   const std::string out = CaseDir("tune_foptd_bad");
   const std::string s = FoptdScenario();

@@ -54,10 +54,10 @@ TEST_CASE("foptd models: the two-mass stage is integrating, k and L those of its
   CHECK(k == Approx(23.13).epsilon(1e-3));  // K_t/(R (B_m + B_l) + K_t K_b)
   for (const char* engine : {"reference", "bullet", "ode"}) {
     INFO(engine);
-    const Scenario s = LoadScenario(
-        Shipped("two_mass_nctf_step"),
-        {std::string("physics.engine=") + engine, "model.params.friction=none",
-         "model.params.load_encoder_counts=0"});
+    const Scenario s =
+        LoadScenario(Shipped("two_mass_nctf_step"),
+                     {std::string("physics.engine=") + engine, "model.params.friction=none",
+                      "model.params.load_encoder_counts=0"});
     const FoptdIdentification id = IdentifyFoptd(s, Options({"foptd_step=2"})).front();
     CHECK(id.method == "step");
     CHECK(id.model.integrating);
@@ -73,9 +73,9 @@ TEST_CASE("foptd models: the two-mass stage is integrating, k and L those of its
   const FoptdIdentification shipped =
       IdentifyFoptd(LoadScenario(Shipped("two_mass_nctf_step"), {}), Options({})).front();
   CHECK(shipped.model.integrating);
-  const double kf = (p.torque_constant / p.resistance - p.load_coulomb) /
-                    (p.motor_viscous + p.load_viscous +
-                     p.torque_constant * p.back_emf_constant / p.resistance);
+  const double kf =
+      (p.torque_constant / p.resistance - p.load_coulomb) /
+      (p.motor_viscous + p.load_viscous + p.torque_constant * p.back_emf_constant / p.resistance);
   CHECK(shipped.model.k == Approx(kf).epsilon(1e-4));
 }
 
@@ -98,8 +98,8 @@ TEST_CASE("foptd models: the frictionless SCARA is identified inside an inner ra
       CHECK_THROWS_WITH(IdentifyFoptd(s, Options({"foptd=step", "max_duration=20"})),
                         Contains("double integrator") && Contains("tune.foptd_damping"));
     }
-    const std::vector<FoptdIdentification> ids = IdentifyFoptd(
-        s, Options({"foptd_damping=10", "loops=joint1,joint2", "foptd_step=0.1"}));
+    const std::vector<FoptdIdentification> ids =
+        IdentifyFoptd(s, Options({"foptd_damping=10", "loops=joint1,joint2", "foptd_step=0.1"}));
     REQUIRE(ids.size() == 2);
     const double ts = s.controller.period;
     for (int j = 0; j < 2; ++j) {
@@ -118,8 +118,15 @@ TEST_CASE("foptd models: the quarter car's suspension travel has a FOPTD model o
   // The body acceleration the shipped loop measures has static gain 0 (refused, pointing at the
   // other measurements); the travel does not. The road is flattened: the bump would be read
   // as part of the response.
-  const std::vector<std::string> flat = {"disturbances.\"w/road/height\".amplitude=0"};
+  // The travel's reference r/suspension/position (a source the scenario lacks) held at 0.
+  const std::vector<std::string> flat = {"disturbances.\"w/road/height\".amplitude=0",
+                                         "references.\"r/suspension/position\".type=constant"};
   const Scenario base = LoadScenario(Shipped("quarter_car_bump_pid"), flat);
+  // A measurement alone takes its own reference, which this scenario has no source for.
+  CHECK_THROWS_WITH(
+      IdentifyFoptd(LoadScenario(Shipped("quarter_car_bump_pid"), {}),
+                    Options({"measurement=y/suspension/position"})),
+      Contains("r/suspension/position") && Contains("no source") && Contains("[references"));
   // One run of 200 s (the slow tail of the travel needs ~190 s to settle to 1e-6).
   CHECK_THROWS_WITH(IdentifyFoptd(base, Options({"duration=200"})),
                     Contains("static gain 0") && Contains("y/suspension/position"));

@@ -253,6 +253,39 @@ TEST_CASE("foptd: a free inertia is identified inside an inner rate loop, kept i
   // a2 a1 > a3 a0), with margin.
   const double a2 = k * t.gains[0].td, a1 = k, a0 = k / t.gains[0].ti;
   CHECK(a2 * a1 > 2 * a0 * 2);
+  CHECK(id.warning.empty());  // the 0.1 s dead time is small beside J/D = 0.5 s
+  // The rule as applied: GPM's P limit with the damping kept is a PD.
+  const RuleForm gpm = RuleFormFor(FindPidRule("gpm"), id.model, 4);
+  CHECK(gpm.limit);
+  CHECK(gpm.structure == "PD");
+  CHECK_THAT(gpm.formula, Contains("T_d + D/K"));
+  CHECK(RuleFormFor(FindPidRule("zn_step"), id.model, 0).structure == "PID");
+  // Progress: one line per run that did not conclude.
+  std::vector<std::string> lines;
+  const FoptdIdentification again =
+      IdentifyFoptd(inertia, Options({"foptd_damping=4"}), [&](const std::string& l) {
+        lines.push_back(l);
+      }).front();
+  CHECK(lines.size() == static_cast<size_t>(again.runs - 1));
+  if (!lines.empty()) CHECK_THAT(lines.front(), Contains("step run 1") && Contains("next"));
+}
+
+TEST_CASE("foptd: an inner loop that hides the plant's dead time warns, one that rings is refused",
+          "[tune][foptd]") {
+  // 1/s^2 (J = 1) with a dead time tau inside the loop, D = 2: the rate's moments give
+  // T^2 = (J/D)^2 - 2 tau J/D: tau = 0.2 s -> T = 0.224 s and a dead time 0.276 s inside the loop
+  // (the asymptote still says J/D = 0.5 s); tau = 0.5 s -> T^2 < 0, the loop rings.
+  const FoptdIdentification hidden =
+      IdentifyFoptd(LtiPlant("num = [1.0]\nden = [1.0, 0.0, 0.0]\ndelay = 0.2", 20, 1e-3),
+                    Options({"foptd_damping=2"}))
+          .front();
+  CHECK(hidden.model.l == Approx(0.5).epsilon(3e-3));
+  CHECK_THAT(hidden.warning, Contains("hides a dead time") && Contains("a smaller D"));
+  CHECK_THAT(hidden.note, Contains("the rate: a lag"));
+  CHECK_THROWS_WITH(
+      IdentifyFoptd(LtiPlant("num = [1.0]\nden = [1.0, 0.0, 0.0]\ndelay = 0.5", 20, 1e-3),
+                    Options({"foptd_damping=2"})),
+      Contains("the rate oscillates") && Contains("smaller tune.foptd_damping"));
 }
 
 TEST_CASE("foptd: each rule on an integrating model is its FOPTD formula's limit T -> inf",
