@@ -80,9 +80,10 @@ struct SweepArgs {
 /// (bench/cluster/cluster.h), 0 once submitted; 2 without sbatch on PATH.
 int SweepCommand(const SweepArgs& args);
 
-/// Throws ConfigError for a --backend other than local or slurm, or slurm-only options given
-/// with --backend local.
-void CheckBackendArgs(const BackendArgs& args);
+/// Throws ConfigError for a --backend other than local or slurm, slurm-only options given
+/// with --backend local, or --jobs (`jobs` != 0) with --backend slurm (each array task uses
+/// its allocation's cores).
+void CheckBackendArgs(const BackendArgs& args, int jobs);
 
 /// `loopbench tune pid|nctf` arguments.
 struct TuneArgs {
@@ -107,16 +108,16 @@ struct GoldenArgs {
   std::string references_dir;  ///< "" = DefaultReferenceDir(ScenarioDir()).
   std::vector<std::string> overrides;  ///< --set key.path=value.
   std::string out_dir = "out/check";   ///< check only: OUT/<scenario>/.
-  double tolerance = 0;  ///< check only: --tolerance (-), > 0 (if tolerance_given).
-  bool tolerance_given = false;  ///< Else [report] regression_tolerance is the tube size.
+  double tolerance = 0;                ///< check only: --tolerance (-), > 0 (if tolerance_given).
+  bool tolerance_given = false;        ///< Else [report] regression_tolerance is the tube size.
   // check --against (bench/run/external_reference.h): an external CSV instead of the stored
   // references.
-  std::string against;                ///< The CSV file; "" = the stored references.
-  std::vector<std::string> maps;      ///< --map CHANNEL=COLUMN[*SCALE].
-  std::string time_column;            ///< --time-column NAME[*SCALE]; "" = time | Time | t.
-  double time_offset = 0;             ///< --time-offset (s): run time = external time + this.
+  std::string against;            ///< The CSV file; "" = the stored references.
+  std::vector<std::string> maps;  ///< --map CHANNEL=COLUMN[*SCALE].
+  std::string time_column;        ///< --time-column NAME[*SCALE]; "" = time | Time | t.
+  double time_offset = 0;         ///< --time-offset (s): run time = external time + this.
   bool time_offset_given = false;
-  bool allow_partial = false;         ///< --allow-partial: compare over the overlap only.
+  bool allow_partial = false;  ///< --allow-partial: compare over the overlap only.
 };
 
 /// `loopbench bless`: runs the scenario (rendering off) on the engines `engine` selects and

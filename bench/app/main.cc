@@ -83,10 +83,10 @@ int Main(int argc, char** argv) {
       "render", "re-render video.mp4, poster.png and plots/ of a finished run folder");
   std::string render_folder;
   std::vector<std::string> render_overrides;
-  render->add_option("folder", render_folder, "a run folder: DIR/<scenario>/<engine>")
-      ->required();
-  render->add_option("--set", render_overrides,
-                     "override a key of the run's scenario.toml (render.*)")
+  render->add_option("folder", render_folder, "a run folder: DIR/<scenario>/<engine>")->required();
+  render
+      ->add_option("--set", render_overrides,
+                   "override a key of the run's scenario.toml (render.*)")
       ->take_all();
 
   auto* sweep = app.add_subcommand("sweep", "run a grid of scenario variants in parallel");
@@ -116,8 +116,7 @@ int Main(int argc, char** argv) {
       "collect", "merge the shards of a --backend slurm plan into the outputs of a local run");
   std::string collect_folder;
   bool collect_resume = false;
-  collect->add_option("folder", collect_folder, "the plan's folder (or its plan.json)")
-      ->required();
+  collect->add_option("folder", collect_folder, "the plan's folder (or its plan.json)")->required();
   collect->add_flag("--resume", collect_resume,
                     "submit the missing shards again (sbatch --array=<their indices>)");
 
@@ -152,10 +151,11 @@ int Main(int argc, char** argv) {
                        "ultimate gain: zn | zn_pi | zn_p | tl | tl_pi | zn_classic | "
                        "zn_classic_pi | zn_classic_p | tl_classic | tl_classic_pi (default zn); "
                        "FOPTD: zn_step | chr | cohen_coon | imc | ist2e | gpm");
-  tune_pid->add_option("--tune", tune_pid_args.options,
-                       "experiment option key=value, e.g. k_max=200, method=relay; FOPTD: "
-                       "foptd=auto|moments|step|given, foptd_k, foptd_t, foptd_l "
-                       "(bench/tune/README.md)")
+  tune_pid
+      ->add_option("--tune", tune_pid_args.options,
+                   "experiment option key=value, e.g. k_max=200, method=relay; FOPTD: "
+                   "foptd=auto|moments|step|given, foptd_k, foptd_t, foptd_l "
+                   "(bench/tune/README.md)")
       ->take_all();
   tune_pid->add_option("--set", tune_pid_args.overrides, "override a scenario key")->take_all();
   tune_pid->add_option("--out", tune_pid_args.out_dir, "output directory (default out/)");
@@ -164,15 +164,15 @@ int Main(int argc, char** argv) {
       "NCTF design from an open-loop stepwise-input experiment (ch. 8): NCT, notch, PI "
       "from the practical stability limit -> [controller]");
   TuneArgs tune_nctf_args;
-  tune_nctf->add_option("scenario", tune_nctf_args.scenario_path,
-                        "the experiment's scenario TOML file")
+  tune_nctf
+      ->add_option("scenario", tune_nctf_args.scenario_path, "the experiment's scenario TOML file")
       ->required();
-  tune_nctf->add_option("--tune", tune_nctf_args.options,
-                        "design option key=value, e.g. wn=20, margin=0.4, notch_pole_hz=60 "
-                        "(bench/tune/README.md)")
+  tune_nctf
+      ->add_option("--tune", tune_nctf_args.options,
+                   "design option key=value, e.g. wn=20, margin=0.4, notch_pole_hz=60 "
+                   "(bench/tune/README.md)")
       ->take_all();
-  tune_nctf->add_option("--set", tune_nctf_args.overrides, "override a scenario key")
-      ->take_all();
+  tune_nctf->add_option("--set", tune_nctf_args.overrides, "override a scenario key")->take_all();
   tune_nctf->add_option("--out", tune_nctf_args.out_dir, "output directory (default out/)");
 
   auto* bless = app.add_subcommand(
@@ -195,25 +195,29 @@ int Main(int argc, char** argv) {
   check->add_option("--references", check_args.references_dir,
                     "references folder (default: $LOOPBENCH_REFERENCES when that environment "
                     "variable is set and not empty, else bench/references)");
-  check->add_option("--set", check_args.overrides,
-                    "override a scenario key (a scenario file only; refused with a run folder)")
+  check
+      ->add_option("--set", check_args.overrides,
+                   "override a scenario key (a scenario file only; refused with a run folder)")
       ->take_all();
   check->add_option("--out", check_args.out_dir, "output directory (default out/check/)");
-  check->add_option("--tolerance", check_args.tolerance,
-                    "relative tube size (default: the scenario's [report] regression_tolerance)")
+  check
+      ->add_option("--tolerance", check_args.tolerance,
+                   "relative tube size (default: the scenario's [report] regression_tolerance)")
       ->each([&check_args](const std::string&) { check_args.tolerance_given = true; });
   check->add_option("--against", check_args.against,
                     "an external reference CSV (MATLAB/Simulink export, hardware log) instead "
                     "of the stored references");
-  check->add_option("--map", check_args.maps,
-                    "with --against: CHANNEL=COLUMN or CHANNEL=COLUMN*SCALE (e.g. "
-                    "y/joint1/angle=q1_deg*0.017453292519943295)")
+  check
+      ->add_option("--map", check_args.maps,
+                   "with --against: CHANNEL=COLUMN or CHANNEL=COLUMN*SCALE (e.g. "
+                   "y/joint1/angle=q1_deg*0.017453292519943295)")
       ->take_all();
   check->add_option("--time-column", check_args.time_column,
                     "with --against: the time column NAME or NAME*SCALE into seconds (default: "
                     "time, else Time, else t)");
-  check->add_option("--time-offset", check_args.time_offset,
-                    "with --against: seconds added to the external time to give the run's time")
+  check
+      ->add_option("--time-offset", check_args.time_offset,
+                   "with --against: seconds added to the external time to give the run's time")
       ->each([&check_args](const std::string&) { check_args.time_offset_given = true; });
   check->add_flag("--allow-partial", check_args.allow_partial,
                   "with --against: compare over the overlap of the two time ranges only");
@@ -246,7 +250,7 @@ int Main(int argc, char** argv) {
   if (collect->parsed()) return CollectCommand(collect_folder, collect_resume);
   if (demo->parsed()) return DemoCommand(demo_out, demo_no_render);
   if (study->parsed()) {
-    CheckBackendArgs(study_backend);
+    CheckBackendArgs(study_backend, study_options.jobs);
     if (study_backend.backend == "slurm") {
       ClusterOptions cluster;
       cluster.slurm.partition = study_backend.partition;

@@ -37,7 +37,7 @@ SweepOptions SweepOptionsOf(const SweepArgs& args) {
 
 }  // namespace
 
-void CheckBackendArgs(const BackendArgs& args) {
+void CheckBackendArgs(const BackendArgs& args, int jobs) {
   if (args.backend != "local" && args.backend != "slurm") {
     throw ConfigError(
         fmt::format("--backend '{}': expected local (this machine, the default) "
@@ -48,10 +48,16 @@ void CheckBackendArgs(const BackendArgs& args) {
     throw ConfigError(fmt::format("{}: only with --backend slurm (the backend is local)",
                                   fmt::join(args.slurm_only_given, ", ")));
   }
+  if (args.backend == "slurm" && jobs != 0) {
+    throw ConfigError(fmt::format(
+        "--jobs {}: not with --backend slurm: each array task runs its shard on the cores of its "
+        "allocation (SLURM_CPUS_PER_TASK); give --cpus-per-task instead",
+        jobs));
+  }
 }
 
 int SweepCommand(const SweepArgs& args) {
-  CheckBackendArgs(args.backend);
+  CheckBackendArgs(args.backend, args.jobs);
   if (args.backend.backend == "slurm") {
     ClusterOptions cluster;
     cluster.slurm.partition = args.backend.partition;

@@ -277,8 +277,10 @@ std::vector<std::string> ReadShard(const Plan& plan, size_t index) {
   if (!in) throw ConfigError(fmt::format("{}: cannot read the shard", file));
   std::string line;
   std::vector<std::string> rows;
+  size_t line_number = 0;
   try {
     std::getline(in, line);
+    ++line_number;
     const nlohmann::json h = nlohmann::json::parse(line);
     if (h.at("loopbench_shard").get<size_t>() != index ||
         h.at("plan").get<std::string>() != plan.text_hash ||
@@ -289,6 +291,7 @@ std::vector<std::string> ReadShard(const Plan& plan, size_t index) {
           file, index, plan.path, line, plan.folder));
     }
     while (std::getline(in, line)) {
+      ++line_number;
       const nlohmann::json r = nlohmann::json::parse(line);
       if (r.at("item").get<size_t>() != first + rows.size()) {
         throw ConfigError(fmt::format("{}: item {} where item {} was expected", file,
@@ -297,7 +300,14 @@ std::vector<std::string> ReadShard(const Plan& plan, size_t index) {
       rows.push_back(r.at("row").get<std::string>());
     }
   } catch (const nlohmann::json::exception& e) {
-    throw ConfigError(fmt::format("{}: not a shard file ({})", file, e.what()));
+    // The reader's message quotes the line read so far (a row can be kilobytes): name the line
+    // and the byte instead.
+    const nlohmann::json::parse_error* pe = dynamic_cast<const nlohmann::json::parse_error*>(&e);
+    throw ConfigError(fmt::format(
+        "{}: damaged, not a shard file: line {} ({} bytes) is not a complete JSON record{}; "
+        "delete the file and rerun the shard (loopbench collect {} --resume)",
+        file, line_number, line.size(),
+        pe ? fmt::format(" (it breaks at byte {})", pe->byte) : std::string(), plan.folder));
   }
   if (rows.size() != last - first) {
     throw ConfigError(

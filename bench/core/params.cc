@@ -1,6 +1,7 @@
 #include "bench/core/params.h"
 
 #include <algorithm>
+#include <limits>
 #include <sstream>
 
 namespace lb {
@@ -32,13 +33,20 @@ std::string WhereIs(const std::string& file, const toml::source_region& region) 
 
 std::string TomlTypeName(const toml::node& node) {
   switch (node.type()) {
-    case toml::node_type::table: return "a table";
-    case toml::node_type::array: return "an array";
-    case toml::node_type::string: return "a string";
-    case toml::node_type::integer: return "an integer";
-    case toml::node_type::floating_point: return "a number";
-    case toml::node_type::boolean: return "a boolean";
-    default: return "a date/time";
+    case toml::node_type::table:
+      return "a table";
+    case toml::node_type::array:
+      return "an array";
+    case toml::node_type::string:
+      return "a string";
+    case toml::node_type::integer:
+      return "an integer";
+    case toml::node_type::floating_point:
+      return "a number";
+    case toml::node_type::boolean:
+      return "a boolean";
+    default:
+      return "a date/time";
   }
 }
 
@@ -72,6 +80,11 @@ void TomlReader::Read(const toml::node& node, const std::string& path, int* v, B
   if (!x) Fail(node, path, "expected an integer, got " + TomlTypeName(node));
   if (!b.Contains(static_cast<double>(*x))) {
     Fail(node, path, fmt::format("value {} is out of range; allowed: {}", *x, b.Describe()));
+  }
+  if (*x < std::numeric_limits<int>::min() || *x > std::numeric_limits<int>::max()) {
+    Fail(node, path,
+         fmt::format("value {} does not fit an integer of 32 bits ({} to {})", *x,
+                     std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
   }
   *v = static_cast<int>(*x);
 }
@@ -112,8 +125,8 @@ void TomlReader::Read(const toml::node& node, const std::string& path, std::vect
   }
 }
 
-void TomlReader::Read(const toml::node& node, const std::string& path,
-                      std::vector<std::string>* v, Bounds) {
+void TomlReader::Read(const toml::node& node, const std::string& path, std::vector<std::string>* v,
+                      Bounds) {
   v->clear();
   if (auto x = node.value_exact<std::string>()) {
     v->push_back(*x);
@@ -176,14 +189,14 @@ void TomlReader::VisitEnum(const char* key, std::string* value,
   }
   std::string list;
   for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
-  throw ConfigError(fmt::format("{}: {}: unknown value '{}'; allowed: {}", WhereKey(key),
-                                Path(key), *value, list));
+  throw ConfigError(fmt::format("{}: {}: unknown value '{}'; allowed: {}", WhereKey(key), Path(key),
+                                *value, list));
 }
 
 void TomlReader::Require(const char* key) const {
   if (Has(key)) return;
-  throw ConfigError(fmt::format("{}: missing required key '{}'", WhereIs(file_, where_),
-                                Path(key)));
+  throw ConfigError(
+      fmt::format("{}: missing required key '{}'", WhereIs(file_, where_), Path(key)));
 }
 
 void TomlReader::Finish() const {
@@ -237,8 +250,8 @@ void Describer::Row(const char* key, const std::vector<std::string>& v, const ch
   Add(key, "array of strings", unit, "[" + s + "]", b, doc);
 }
 
-void Describer::Row(const char* key, const std::vector<std::vector<double>>& v,
-                    const char* unit, const char* doc, Bounds b) {
+void Describer::Row(const char* key, const std::vector<std::vector<double>>& v, const char* unit,
+                    const char* doc, Bounds b) {
   std::string s;
   for (const std::vector<double>& row : v) {
     s += fmt::format("{}[{:g}]", s.empty() ? "" : ", ", fmt::join(row, ", "));
@@ -253,13 +266,13 @@ std::string FormatParamRows(const std::vector<ParamRow>& rows) {
     wu = std::max(wu, r.unit.size());
     wv = std::max(wv, r.value.size());
   }
-  std::string out = fmt::format("  {:<{}}  {:<{}}  {:<{}}  {}\n", "key", wk, "unit", wu,
-                                "default", wv, "meaning");
+  std::string out = fmt::format("  {:<{}}  {:<{}}  {:<{}}  {}\n", "key", wk, "unit", wu, "default",
+                                wv, "meaning");
   for (const ParamRow& r : rows) {
     std::string meaning = r.doc;
     if (!r.allowed.empty()) meaning += " (allowed: " + r.allowed + ")";
-    out += fmt::format("  {:<{}}  {:<{}}  {:<{}}  {}\n", r.key, wk, r.unit, wu, r.value, wv,
-                       meaning);
+    out +=
+        fmt::format("  {:<{}}  {:<{}}  {:<{}}  {}\n", r.key, wk, r.unit, wu, r.value, wv, meaning);
   }
   return out;
 }
@@ -360,8 +373,7 @@ void SetByPath(toml::table* root, const std::string& path, const std::string& te
           origin, path, text, e.description(), path));
     }
     // A bare word is a string: --set physics.engine=ode.
-    doc = toml::parse(std::string_view(key + " = " + TomlQuoted(text)),
-                      std::string_view(origin));
+    doc = toml::parse(std::string_view(key + " = " + TomlQuoted(text)), std::string_view(origin));
   }
   // Exactly the one key path: a value such as "1\nx = 2" would set a second key.
   const toml::table* check = &doc;

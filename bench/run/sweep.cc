@@ -64,12 +64,20 @@ void ParallelFor(size_t count, int jobs, const std::function<void(size_t)>& fn) 
 }
 
 std::string PathComponent(const std::string& s) {
+  // "L<T" and "L>T" stay apart: L_lt_T, L_gt_T.
+  static const std::string kLess = "_lt_", kGreater = "_gt_";
   std::string out;
   for (char c : s) {
-    out += (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_' ||
-            c == '=')
-               ? c
-               : '_';
+    if (c == '<') {
+      out.append(kLess);
+    } else if (c == '>') {
+      out.append(kGreater);
+    } else {
+      out += (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '_' ||
+              c == '=')
+                 ? c
+                 : '_';
+    }
   }
   return out;
 }

@@ -23,7 +23,8 @@ int AvailableCores();
 /// `sweep` and `study`; results written to per-index slots are therefore independent of `jobs`.
 void ParallelFor(size_t count, int jobs, const std::function<void(size_t)>& fn);
 
-/// `s` as one path component: letters, digits and . - _ = kept, everything else '_'.
+/// `s` as one path component: letters, digits and . - _ = kept, "<" -> "_lt_", ">" -> "_gt_"
+/// (so "L<T" and "L>T" stay apart), everything else '_'.
 std::string PathComponent(const std::string& s);
 
 /// A CSV cell: `s` as is, or double-quoted (quotes doubled) if it holds a comma, quote or

@@ -173,19 +173,7 @@ std::vector<double> DrawMonteCarloSample(const std::vector<MonteCarloParameter>&
   return out;
 }
 
-std::string MonteCarloFileId(const std::string& label) {
-  std::string s;
-  for (char c : label) {
-    if (c == '<') {
-      s += "_lt_";
-    } else if (c == '>') {
-      s += "_gt_";
-    } else {
-      s += c;
-    }
-  }
-  return PathComponent(s);
-}
+std::string MonteCarloFileId(const std::string& label) { return PathComponent(label); }
 
 std::vector<std::string> MonteCarloSampleHeader(const MonteCarloPlan& plan) {
   std::vector<std::string> h = {"condition", "sample"};

@@ -59,8 +59,8 @@ std::vector<double> DrawMonteCarloSample(const std::vector<MonteCarloParameter>&
                                          const std::vector<double>& scenario_values, uint64_t seed,
                                          const std::string& condition, size_t sample);
 
-/// A condition label as a file name: "<" -> "_lt_", ">" -> "_gt_", then PathComponent ("L<T"
-/// -> "L_lt_T", "L=T" stays).
+/// A condition label as a file name: PathComponent ("L<T" -> "L_lt_T", "L=T" stays), the rule
+/// of every study's folders.
 std::string MonteCarloFileId(const std::string& label);
 
 /// One condition of the plan.

@@ -104,7 +104,7 @@ struct MonteCarloSection {
     constexpr bool kWriting = std::is_same_v<A, TomlWriter>;
     if constexpr (kReading) a->Require("samples");
     a->Visit("samples", &samples, "-", "number of samples N per condition (>= 1)",
-             Range(1, 2147483647));
+             Bounds{1, std::numeric_limits<double>::infinity()});
     if (!kWriting || seed >= 0) {
       a->Visit("seed", &seed, "-",
                "seed of the draws; not given = the seed of the nominal base scenario",

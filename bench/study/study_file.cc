@@ -7,9 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <limits>
-#include <fstream>
 #include <set>
 #include <sstream>
 
@@ -198,34 +198,33 @@ std::vector<std::string> StudyTuneTypes() {
 
 void StudyController::Validate() const {
   if (label.empty()) throw ConfigError("label: must not be empty");
-  for (const auto& [key, list] : {std::pair<const char*, const std::vector<std::string>*>{
-                                        "set", &set},
-                                    {"tune_set", &tune_set}}) {
+  for (const auto& [key, list] :
+       {std::pair<const char*, const std::vector<std::string>*>{"set", &set},
+        {"tune_set", &tune_set}}) {
     for (size_t i = 0; i < list->size(); ++i) {
       toml::table scratch;  // the syntax of the override, before any scenario is read
       try {
         ApplyOverride(&scratch, (*list)[i]);
       } catch (const ConfigError& e) {
-        throw KeyError(key,
-                       fmt::format("controller '{}': {}[{}]: {}", label, key, i, e.what()));
+        throw KeyError(key, fmt::format("controller '{}': {}[{}]: {}", label, key, i, e.what()));
       }
     }
   }
   if (tune == "scenario") return;
   if (tune == "given") {
     if (controller.empty()) {
-      throw ConfigError(fmt::format(
-          "controller '{}': tune = \"given\" needs `controller`, a TOML file with a "
-          "[controller] table (e.g. one written by `loopbench tune`)",
-          label));
+      throw ConfigError(
+          fmt::format("controller '{}': tune = \"given\" needs `controller`, a TOML file with a "
+                      "[controller] table (e.g. one written by `loopbench tune`)",
+                      label));
     }
     return;
   }
   for (const TunerSetting& s : FindTuner(tune).settings) {
     const auto it = settings.find(s.key);
     if (it == settings.end() || it->second.empty()) {
-      throw ConfigError(fmt::format("controller '{}': tune = \"{}\" needs `{}`, {}", label, tune,
-                                    s.key, s.doc));
+      throw ConfigError(
+          fmt::format("controller '{}': tune = \"{}\" needs `{}`, {}", label, tune, s.key, s.doc));
     }
     if (s.check) s.check(it->second);
   }
@@ -263,8 +262,9 @@ namespace {
 void ValidateMetricList(const Study& s) {
   const std::vector<std::string>& metrics = s.metrics;
   if (metrics.empty()) {
-    throw KeyError("metrics", "metrics: give at least one summary.json metric, e.g. "
-                              "[\"body.peak_acceleration\"]");
+    throw KeyError("metrics",
+                   "metrics: give at least one summary.json metric, e.g. "
+                   "[\"body.peak_acceleration\"]");
   }
   std::set<std::string> seen;
   for (const std::string& m : metrics) {
@@ -316,11 +316,25 @@ void ValidateMetricList(const Study& s) {
 /// The tracking and command metric names Evaluate writes (README "Metric definitions"): a
 /// pair named <element>.<one of these> would collide with a run's own metric.
 const std::set<std::string>& GenericMetricNames() {
-  static const std::set<std::string> names = {
-      "iae",          "ise",           "itae",        "max_abs_error", "rms_error",
-      "final_error",  "steady_state_error", "rise_time", "settling_time", "overshoot",
-      "undershoot",   "peak",          "peak_time",   "model_error",   "model_max_error",
-      "tv",           "u_peak",        "u_rms",       "saturation_fraction"};
+  static const std::set<std::string> names = {"iae",
+                                              "ise",
+                                              "itae",
+                                              "max_abs_error",
+                                              "rms_error",
+                                              "final_error",
+                                              "steady_state_error",
+                                              "rise_time",
+                                              "settling_time",
+                                              "overshoot",
+                                              "undershoot",
+                                              "peak",
+                                              "peak_time",
+                                              "model_error",
+                                              "model_max_error",
+                                              "tv",
+                                              "u_peak",
+                                              "u_rms",
+                                              "saturation_fraction"};
   return names;
 }
 
@@ -329,8 +343,9 @@ const std::set<std::string>& GenericMetricNames() {
 /// listed in `metrics` takes its label, scale and unit from [[pairs]] only.
 void ValidatePairs(const Study& s) {
   if (s.plot_off && s.pairs.empty()) {
-    throw KeyError("plot_off", "plot_off = true draws the off runs of [[pairs]] on the plots of "
-                               "their on case: give a [[pairs]] entry, or drop plot_off");
+    throw KeyError("plot_off",
+                   "plot_off = true draws the off runs of [[pairs]] on the plots of "
+                   "their on case: give a [[pairs]] entry, or drop plot_off");
   }
   std::set<std::string> names;
   std::string case_labels;
@@ -352,8 +367,8 @@ void ValidatePairs(const Study& s) {
                                  at, p.name, p.name.substr(0, dot), p.name.substr(dot + 1)));
     }
     if (!names.insert(p.name).second) {
-      throw KeyError(at + ".name", fmt::format("{}.name = '{}' appears twice in [[pairs]]", at,
-                                               p.name));
+      throw KeyError(at + ".name",
+                     fmt::format("{}.name = '{}' appears twice in [[pairs]]", at, p.name));
     }
     const ChannelName c = SplitChannelName(p.channel);
     if (c.element.empty() || c.quantity.empty() || c.role.size() != 1) {
@@ -367,12 +382,12 @@ void ValidatePairs(const Study& s) {
       bool found = false;
       for (const StudyCase& sc : s.cases) found |= sc.label == *label;
       if (!found) {
-        throw KeyError(at + "." + key,
-                       fmt::format("{}.{} = '{}' is not the label of a [[cases]] entry; "
-                                   "labels: {}",
-                                   at, key, *label,
-                                   case_labels.empty() ? "(none: the study has no [[cases]])"
-                                                       : case_labels));
+        throw KeyError(
+            at + "." + key,
+            fmt::format("{}.{} = '{}' is not the label of a [[cases]] entry; "
+                        "labels: {}",
+                        at, key, *label,
+                        case_labels.empty() ? "(none: the study has no [[cases]])" : case_labels));
       }
     }
     if (p.on == p.off) {
@@ -408,12 +423,12 @@ void StudySweep::Validate() const {
   std::set<std::string> seen;
   for (size_t i = 0; i < values.size(); ++i) {
     if (!std::isfinite(values[i])) {
-      throw KeyError("values", fmt::format("values[{}] = {}: expected a finite number", i,
-                                           values[i]));
+      throw KeyError("values",
+                     fmt::format("values[{}] = {}: expected a finite number", i, values[i]));
     }
     if (log_x && !(values[i] > 0)) {
-      throw KeyError("values", fmt::format("values[{}] = {}: log_x = true needs values > 0", i,
-                                           values[i]));
+      throw KeyError("values",
+                     fmt::format("values[{}] = {}: log_x = true needs values > 0", i, values[i]));
     }
     if (!seen.insert(PathComponent(StudyNumber(values[i]))).second) {
       throw KeyError("values", fmt::format("values: {} appears twice", values[i]));
@@ -488,9 +503,8 @@ void Study::Validate() const {
       if (cases[i].label.empty()) {
         throw KeyError(fmt::format("cases[{}].label", i), "cases: label must not be empty");
       }
-      // A Monte Carlo condition's files are named by MonteCarloFileId ("L<T" -> "L_lt_T").
-      const std::string folder =
-          montecarlo_study ? MonteCarloFileId(cases[i].label) : PathComponent(cases[i].label);
+      // Files and folders are named by PathComponent ("L<T" -> "L_lt_T").
+      const std::string folder = PathComponent(cases[i].label);
       if (!seen.insert(folder).second) {
         throw KeyError(fmt::format("cases[{}].label", i),
                        fmt::format("cases: label '{}' is not unique (as a folder name: {})",
@@ -507,8 +521,9 @@ void Study::Validate() const {
         try {
           ApplyOverride(&scratch, cases[i].set[k]);
         } catch (const ConfigError& e) {
-          throw KeyError(fmt::format("cases[{}].set", i),
-                         fmt::format("case '{}': set[{}]: {}", cases[i].label, k, WithoutFlag(e.what())));
+          throw KeyError(
+              fmt::format("cases[{}].set", i),
+              fmt::format("case '{}': set[{}]: {}", cases[i].label, k, WithoutFlag(e.what())));
         }
       }
     }
@@ -544,16 +559,19 @@ void Study::Validate() const {
   for (size_t i = 0; i < controllers.size(); ++i) {
     const StudyController& c = controllers[i];
     if (!labels.insert(PathComponent(c.label)).second) {
-      throw KeyError(fmt::format("controllers[{}].label", i), fmt::format(
-          "controllers: label '{}' is not unique (as a folder name: {}); labels name the rows "
-          "and the folders",
-          c.label, PathComponent(c.label)));
+      throw KeyError(
+          fmt::format("controllers[{}].label", i),
+          fmt::format(
+              "controllers: label '{}' is not unique (as a folder name: {}); labels name the rows "
+              "and the folders",
+              c.label, PathComponent(c.label)));
     }
   }
   if (montecarlo_study && !axes.empty()) {
-    throw KeyError("axes", "[[axes]] with [montecarlo]: the conditions of a Monte Carlo study "
-                           "are its [[cases]] (each with its own set and "
-                           "montecarlo_parameters); give one case per grid point instead");
+    throw KeyError("axes",
+                   "[[axes]] with [montecarlo]: the conditions of a Monte Carlo study "
+                   "are its [[cases]] (each with its own set and "
+                   "montecarlo_parameters); give one case per grid point instead");
   }
   std::set<std::string> keys;
   for (size_t i = 0; i < axes.size(); ++i) {
@@ -568,10 +586,9 @@ void Study::Validate() const {
     const ChannelName c = SplitChannelName(name);
     if (c.element.empty() || c.quantity.empty() ||
         std::string(roles).find(c.role) == std::string::npos || c.role.size() != 1) {
-      throw KeyError(
-          key, fmt::format("{} = '{}': expected a channel name <role>/<element>/"
-                      "<quantity> with role {} (e.g. {}/load/angle)",
-                      key, name, roles, std::string(1, roles[0])));
+      throw KeyError(key, fmt::format("{} = '{}': expected a channel name <role>/<element>/"
+                                      "<quantity> with role {} (e.g. {}/load/angle)",
+                                      key, name, roles, std::string(1, roles[0])));
     }
   };
   if (layout != "step") return;
@@ -644,8 +661,8 @@ Study ParseStudy(const std::string& text, const std::string& file) {
   for (const char* section : {"controllers", "axes", "cases", "lines", "pairs"}) {
     entries(root, section, section);
   }
-  if (const toml::table* mc = root.get("montecarlo") ? root.get("montecarlo")->as_table()
-                                                     : nullptr) {
+  if (const toml::table* mc =
+          root.get("montecarlo") ? root.get("montecarlo")->as_table() : nullptr) {
     for (const auto& [k, node] : *mc) note("montecarlo." + std::string(k.str()), &node);
     entries(*mc, "parameters", "montecarlo.parameters");
   }

@@ -230,6 +230,17 @@ TEST_CASE("a sweep plan's shards run in this process give the local run's bytes"
   const std::string rows = ReadText(folder + "/shards/1.rows");
   CHECK(std::count(rows.begin(), rows.end(), '\n') == 3);
   CHECK(std::vector<std::string>(ReadShard(p, 1)).size() == 2);
+  // A shard damaged afterwards (cut in the middle of a row) is named with its line, not dumped.
+  WriteText(folder + "/shards/1.rows", rows.substr(0, rows.size() / 2));
+  std::string e;
+  try {
+    ReadShard(p, 1);
+  } catch (const ConfigError& x) {
+    e = x.what();
+  }
+  CHECK_THAT(e, Catch::Contains("shards/1.rows: damaged") && Catch::Contains("line 2") &&
+                    Catch::Contains("--resume"));
+  CHECK(e.size() < 400);
 }
 
 TEST_CASE("a shard file exists whole or not at all", "[cluster]") {
@@ -327,6 +338,9 @@ TEST_CASE("cli --backend: unknown values and slurm options with the local backen
              {"--tasks-per-job 0", ">= 1"});
   CheckExit2(Cli({"study", dir + "/s.toml", "--cpus-per-task", "2", "--out", dir + "/out"}),
              {"--cpus-per-task", "only with --backend slurm"});
+  CheckExit2(Cli({"sweep", file, "--vary", "seed=1,2", "--backend", "slurm", "--no-submit",
+                  "--jobs", "2", "--out", dir + "/out"}),
+             {"--jobs 2", "not with --backend slurm", "--cpus-per-task"});
   CheckExit2(Cli({"shard", dir + "/nothing/plan.json", "--index", "0"}),
              {dir + "/nothing/plan.json", "cannot read the plan"});
   CHECK_FALSE(fs::exists(dir + "/out"));

@@ -17,9 +17,10 @@
 #include <vector>
 
 #include "bench/core/error.h"
+#include "bench/run/sweep.h"
 #include "bench/study/study.h"
-#include "tests/study/study_test_util.h"
 #include "bench/study/study_steps.h"
+#include "tests/study/study_test_util.h"
 
 namespace lb {
 namespace {
@@ -58,14 +59,15 @@ TEST_CASE("study metrics layout: strict parsing with file:line", "[study][metric
     CHECK(s.MetricScale(0) == 1);
   }
   SECTION("a baseline that is not a controller names `baseline` and the labels") {
-    const std::string e =
-        ErrorOf([&] { ParseStudy(MetricsHeader() + "baseline = \"passive\"\n" + kTwoControllers, file); });
+    const std::string e = ErrorOf(
+        [&] { ParseStudy(MetricsHeader() + "baseline = \"passive\"\n" + kTwoControllers, file); });
     CHECK_THAT(e, Catch::Contains(file + ":5:") && Catch::Contains("baseline = 'passive'") &&
                       Catch::Contains("own, weak"));
   }
   SECTION("a step-layout key in a metrics study is unknown, at its line") {
-    const std::string e = ErrorOf(
-        [&] { ParseStudy(MetricsHeader() + "reference = \"r/cart/position\"\n" + kTwoControllers, file); });
+    const std::string e = ErrorOf([&] {
+      ParseStudy(MetricsHeader() + "reference = \"r/cart/position\"\n" + kTwoControllers, file);
+    });
     CHECK_THAT(e, Catch::Contains(file + ":5:1") && Catch::Contains("unknown key 'reference'"));
   }
   SECTION("a metrics-layout key in a step study is unknown") {
@@ -78,8 +80,9 @@ TEST_CASE("study metrics layout: strict parsing with file:line", "[study][metric
   }
   SECTION("metrics are required and named <element>.<metric>") {
     CHECK_THAT(ErrorOf([&] {
-                 ParseStudy("layout = \"metrics\"\nscenario = \"" + kPidStep + "\"\n" + kTwoControllers,
-                            file);
+                 ParseStudy(
+                     "layout = \"metrics\"\nscenario = \"" + kPidStep + "\"\n" + kTwoControllers,
+                     file);
                }),
                Catch::Contains("missing required key 'metrics'"));
     CHECK_THAT(ErrorOf([&] {
@@ -90,16 +93,15 @@ TEST_CASE("study metrics layout: strict parsing with file:line", "[study][metric
                Catch::Contains(file + ":3:") && Catch::Contains("'iae'"));
   }
   SECTION("metric_better: smaller, larger, none or \"\" (from the name), one per metric") {
-    const Study s = ParseStudy(MetricsHeader() + "metric_better = [\"larger\", \"\"]\n" +
-                                   kTwoControllers,
-                               file);
+    const Study s = ParseStudy(
+        MetricsHeader() + "metric_better = [\"larger\", \"\"]\n" + kTwoControllers, file);
     CHECK(s.MetricBetter(0) == "larger");
     CHECK(s.MetricBetter(1) == "smaller");  // u_peak: effort, smaller is better
     CHECK(ParseStudy(MetricsHeader() + kTwoControllers, file).MetricBetter(0) == "smaller");
     CHECK_THAT(ErrorOf([&] {
-                 ParseStudy(MetricsHeader() + "metric_better = [\"higher\", \"none\"]\n" +
-                                kTwoControllers,
-                            file);
+                 ParseStudy(
+                     MetricsHeader() + "metric_better = [\"higher\", \"none\"]\n" + kTwoControllers,
+                     file);
                }),
                Catch::Contains(file + ":5:") && Catch::Contains("metric_better[0] = 'higher'") &&
                    Catch::Contains("\"smaller\", \"larger\", \"none\""));
@@ -118,11 +120,13 @@ TEST_CASE("study metrics layout: strict parsing with file:line", "[study][metric
   }
   SECTION("labels, scales and units: one per metric; a scale needs its unit") {
     CHECK_THAT(ErrorOf([&] {
-                 ParseStudy(MetricsHeader() + "metric_labels = [\"IAE\"]\n" + kTwoControllers, file);
+                 ParseStudy(MetricsHeader() + "metric_labels = [\"IAE\"]\n" + kTwoControllers,
+                            file);
                }),
                Catch::Contains(file + ":5:") && Catch::Contains("metric_labels has 1 entries"));
     CHECK_THAT(ErrorOf([&] {
-                 ParseStudy(MetricsHeader() + "metric_scales = [1000, 1]\n" + kTwoControllers, file);
+                 ParseStudy(MetricsHeader() + "metric_scales = [1000, 1]\n" + kTwoControllers,
+                            file);
                }),
                Catch::Contains("metric_units"));
     const Study s = ParseStudy(MetricsHeader() +
@@ -133,15 +137,18 @@ TEST_CASE("study metrics layout: strict parsing with file:line", "[study][metric
     CHECK(s.MetricUnitGiven(0) == "mm*s");
   }
   SECTION("[[cases]]: unknown keys at their line, scenario files checked, labels unique") {
-    const std::string body = std::string("name = \"m\"\nlayout = \"metrics\"\nmetrics = [\"cart.iae\"]\n") +
-                             kTwoControllers;
+    const std::string body =
+        std::string("name = \"m\"\nlayout = \"metrics\"\nmetrics = [\"cart.iae\"]\n") +
+        kTwoControllers;
     CHECK_THAT(ErrorOf([&] {
-                 ParseStudy(body + "[[cases]]\nlabel = \"a\"\nscenario = \"" + kPidStep +
-                                "\"\nroad = 1\n",
-                            file);
+                 ParseStudy(
+                     body + "[[cases]]\nlabel = \"a\"\nscenario = \"" + kPidStep + "\"\nroad = 1\n",
+                     file);
                }),
                Catch::Contains(file + ":15:") && Catch::Contains("unknown key 'cases[0].road'"));
-    CHECK_THAT(ErrorOf([&] { ParseStudy(body + "[[cases]]\nlabel = \"a\"\nscenario = \"nope.toml\"\n", file); }),
+    CHECK_THAT(ErrorOf([&] {
+                 ParseStudy(body + "[[cases]]\nlabel = \"a\"\nscenario = \"nope.toml\"\n", file);
+               }),
                Catch::Contains("cases[0].scenario") && Catch::Contains("nope.toml"));
     CHECK_THAT(ErrorOf([&] {
                  ParseStudy(body + "[[cases]]\nlabel = \"a\"\nscenario = \"" + kPidStep +
@@ -149,30 +156,48 @@ TEST_CASE("study metrics layout: strict parsing with file:line", "[study][metric
                             file);
                }),
                Catch::Contains("label 'a' is not unique"));
+    // Unique as folder names: "a b" and "a_b" are both a_b; "L<T" and "L>T" are L_lt_T, L_gt_T.
+    const auto two = [&](const std::string& a, const std::string& b) {
+      return body + "[[cases]]\nlabel = \"" + a + "\"\nscenario = \"" + kPidStep +
+             "\"\n[[cases]]\nlabel = \"" + b + "\"\nscenario = \"" + kPidStep + "\"\n";
+    };
+    CHECK_THAT(ErrorOf([&] { ParseStudy(two("a b", "a_b"), file); }),
+               Catch::Contains("label 'a_b' is not unique (as a folder name: a_b)"));
+    CHECK(ParseStudy(two("L<T", "L>T"), file).cases.size() == 2);
+    CHECK(PathComponent("L<T") == "L_lt_T");
+    CHECK(PathComponent("L>T") == "L_gt_T");
+    CHECK(PathComponent("L=T") == "L=T");
     CHECK_THAT(ErrorOf([&] { ParseStudy(body, file); }),
                Catch::Contains("scenario") && Catch::Contains("[[cases]]"));
   }
   SECTION("tune_set belongs to tuned controllers only") {
-    const Study ok = ParseStudy(MetricsHeader() + "[[controllers]]\nlabel = \"a\"\nrule = \"zn\"\n"
-                                "tune_set = ['disturbances.\"w/road/height\"={ type = \"constant\" }']\n",
-                                file);
+    const Study ok =
+        ParseStudy(MetricsHeader() +
+                       "[[controllers]]\nlabel = \"a\"\nrule = \"zn\"\n"
+                       "tune_set = ['disturbances.\"w/road/height\"={ type = \"constant\" }']\n",
+                   file);
     CHECK(ok.controllers[0].tune_set.size() == 1);
     CHECK_THAT(ErrorOf([&] {
-                 ParseStudy(MetricsHeader() + "[[controllers]]\nlabel = \"a\"\ntune = \"scenario\"\n"
-                            "tune_set = [\"duration=1\"]\n",
+                 ParseStudy(MetricsHeader() +
+                                "[[controllers]]\nlabel = \"a\"\ntune = \"scenario\"\n"
+                                "tune_set = [\"duration=1\"]\n",
                             file);
                }),
                Catch::Contains("unknown key 'controllers[0].tune_set'"));
   }
   SECTION("tune = \"scenario\" takes no tuner keys; a bad set entry names set") {
+    CHECK_THAT(
+        ErrorOf([&] {
+          ParseStudy(MetricsHeader() +
+                         "[[controllers]]\nlabel = \"a\"\ntune = \"scenario\"\nrule = \"zn\"\n",
+                     file);
+        }),
+        Catch::Contains(file + ":8:") && Catch::Contains("unknown key 'controllers[0].rule'"));
     CHECK_THAT(ErrorOf([&] {
-                 ParseStudy(MetricsHeader() + "[[controllers]]\nlabel = \"a\"\ntune = \"scenario\"\nrule = \"zn\"\n",
-                            file);
-               }),
-               Catch::Contains(file + ":8:") && Catch::Contains("unknown key 'controllers[0].rule'"));
-    CHECK_THAT(ErrorOf([&] {
-                 ParseStudy(MetricsHeader() + "[[controllers]]\nlabel = \"a\"\ntune = \"scenario\"\nset = [\"k\"]\n",
-                            file);
+                 ParseStudy(
+                     MetricsHeader() +
+                         "[[controllers]]\nlabel = \"a\"\ntune = \"scenario\"\nset = [\"k\"]\n",
+                     file);
                }),
                Catch::Contains(file + ":8:") && Catch::Contains("set[0]") &&
                    Catch::Contains("key.path=value"));
@@ -239,9 +264,10 @@ TEST_CASE("study: the % reduction cell of table.md, and the difference where it 
 TEST_CASE("study metrics tables: columns, % reduction, a missing metric is n/a with a note",
           "[study][metrics]") {
   TempDir dir("tables");
-  const Study s = ParseStudy(MetricsHeader() + "baseline = \"weak\"\nmetric_labels = [\"IAE\", "
-                                               "\"peak force\"]\nmetric_scales = [1000, 1]\n"
-                                               "metric_units = [\"mm*s\", \"\"]\n" +
+  const Study s = ParseStudy(MetricsHeader() +
+                                 "baseline = \"weak\"\nmetric_labels = [\"IAE\", "
+                                 "\"peak force\"]\nmetric_scales = [1000, 1]\n"
+                                 "metric_units = [\"mm*s\", \"\"]\n" +
                                  kTwoControllers,
                              (dir.path / "s.toml").string());
   const std::vector<Condition> grid = GridOf(s);
@@ -369,15 +395,18 @@ title = "Step"
   const std::string md = Slurp((out / "table.md").string());
   CHECK_THAT(md, Catch::Contains("## Two seconds, Step = 0.02"));
   CHECK_THAT(md, Catch::Contains("## Table 3: short, Step = 0.02"));
-  CHECK_THAT(md, Catch::Contains("| Parameter | own | stiff | % reduction (stiff) | weak | % reduction (weak) |"));
+  CHECK_THAT(md,
+             Catch::Contains(
+                 "| Parameter | own | stiff | % reduction (stiff) | weak | % reduction (weak) |"));
   CHECK(fs::exists(out / "plots" / "long__0.02__x_cart_position.png"));
   CHECK(fs::exists(out / "plots" / "short__0.04__x_cart_position.svg"));
   CHECK(fs::exists(out / "tune/stiff/controller.toml"));
   CHECK_FALSE(fs::exists(out / "tune/own/controller.toml"));
   const std::string csv = Slurp((out / "table.csv").string());
-  CHECK(csv.rfind("condition,case,references.r/cart/position.final,references.r/cart/position.final "
-                  "label,controller,status,metric,label,value,unit,reduction_percent,run\n",
-                  0) == 0);
+  CHECK(
+      csv.rfind("condition,case,references.r/cart/position.final,references.r/cart/position.final "
+                "label,controller,status,metric,label,value,unit,reduction_percent,run\n",
+                0) == 0);
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 1 + 12 * 2);
 }
 
