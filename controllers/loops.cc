@@ -121,4 +121,30 @@ std::vector<double> PerLoop(const std::vector<double>& values, size_t loops,
                   key, values.size(), loops, loops == 1 ? "" : "s"));
 }
 
+std::vector<int> PerLoopMeasurements(const ControllerSetup& setup,
+                                     const std::vector<std::string>& names, size_t loops,
+                                     const std::string& key, const std::string& unit,
+                                     const std::string& controller) {
+  std::vector<int> index(loops, -1);
+  if (names.empty()) return index;
+  if (names.size() != loops) {
+    throw ConfigError(fmt::format(
+        "controller.params.{}: {} channel(s) given for {} {}(s); give one measurement channel "
+        "per {} (\"\" = none)",
+        key, names.size(), loops, unit, unit));
+  }
+  for (size_t i = 0; i < loops; ++i) {
+    if (names[i].empty()) continue;
+    index[i] = setup.measurements.Find(names[i]);
+    if (index[i] < 0) {
+      throw ConfigError(fmt::format(
+          "controller '{}': controller.params.{}[{}] = '{}': no such measurement channel; "
+          "measurement channels: {}",
+          controller, key, i, names[i],
+          setup.measurements.empty() ? std::string("(none)") : setup.measurements.Names()));
+    }
+  }
+  return index;
+}
+
 }  // namespace lb

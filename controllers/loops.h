@@ -43,4 +43,13 @@ std::vector<LoopIndex> ResolveLoops(const std::vector<LoopChannels>& loops,
 std::vector<double> PerLoop(const std::vector<double>& values, size_t loops,
                             const std::string& key);
 
+/// Index in setup.measurements of each of `names`, one per loop ("" = none: -1; an empty list:
+/// every loop -1). `key` is the parameter (controller.params.<key>), `unit` what a loop is
+/// ("loop", "command"), `controller` the controller's name. Throws ConfigError for a list of
+/// another length or a name that is no measurement, listing the measurements.
+std::vector<int> PerLoopMeasurements(const ControllerSetup& setup,
+                                     const std::vector<std::string>& names, size_t loops,
+                                     const std::string& key, const std::string& unit,
+                                     const std::string& controller);
+
 }  // namespace lb

@@ -12,29 +12,13 @@ void OpenLoop::Configure(const ControllerSetup& setup) {
   scale_ = PerLoop(params_.scale, m, "scale");
   offset_ = PerLoop(params_.offset, m, "offset");
   reference_.assign(m, -1);
-  damped_.assign(m, -1);
   damping_gain_.assign(m, 0.0);
   previous_.assign(m, 0.0);
-  const std::vector<std::string>& dm = params_.damping_measurement;
-  if (!dm.empty()) {
-    if (dm.size() != static_cast<size_t>(m)) {
-      throw ConfigError(fmt::format(
-          "controller.params.damping_measurement: {} channel(s) given for {} command(s) ({}); "
-          "give one per command (\"\" = none)",
-          dm.size(), m, setup.commands.Names()));
-    }
+  damped_ = PerLoopMeasurements(setup, params_.damping_measurement, m, "damping_measurement",
+                                "command", "open_loop");
+  if (!params_.damping_measurement.empty()) {
     const std::vector<double> d = PerLoop(params_.damping, m, "damping");
-    for (int i = 0; i < m; ++i) {
-      if (dm[i].empty()) continue;
-      damped_[i] = setup.measurements.Find(dm[i]);
-      if (damped_[i] < 0) {
-        throw ConfigError(fmt::format(
-            "controller.params.damping_measurement[{}] = '{}': no such measurement; the "
-            "measurements are: {}",
-            i, dm[i], setup.measurements.Names()));
-      }
-      damping_gain_[i] = d[i] / setup.period;
-    }
+    for (int i = 0; i < m; ++i) damping_gain_[i] = damped_[i] >= 0 ? d[i] / setup.period : 0.0;
   }
   first_ = true;
   for (int i = 0; i < m; ++i) {

@@ -31,27 +31,7 @@ bool PidParams::CheckOneForm(const TomlReader& a) {
 }
 
 std::vector<int> Pid::ResolveFeedforward(const ControllerSetup& setup, size_t loops) const {
-  std::vector<int> index(loops, -1);
-  const std::vector<std::string>& ff = params_.feedforward;
-  if (ff.empty()) return index;
-  if (ff.size() != loops) {
-    throw ConfigError(fmt::format(
-        "controller.params.feedforward: {} channel(s) given for {} loop(s); give one "
-        "measurement channel per loop (\"\" = none)",
-        ff.size(), loops));
-  }
-  for (size_t i = 0; i < loops; ++i) {
-    if (ff[i].empty()) continue;
-    index[i] = setup.measurements.Find(ff[i]);
-    if (index[i] < 0) {
-      throw ConfigError(fmt::format(
-          "controller 'pid': controller.params.feedforward[{}] = '{}': no such measurement "
-          "channel; measurement channels: {}",
-          i, ff[i],
-          setup.measurements.empty() ? std::string("(none)") : setup.measurements.Names()));
-    }
-  }
-  return index;
+  return PerLoopMeasurements(setup, params_.feedforward, loops, "feedforward", "loop", "pid");
 }
 
 void Pid::Configure(const ControllerSetup& setup) {
