@@ -154,8 +154,10 @@ int Main(int argc, char** argv) {
   tune_pid
       ->add_option("--tune", tune_pid_args.options,
                    "experiment option key=value, e.g. k_max=200, method=relay; FOPTD: "
-                   "foptd=auto|moments|step|given, foptd_k, foptd_t, foptd_l "
-                   "(bench/tune/README.md)")
+                   "foptd=auto|moments|step|given, foptd_k, foptd_t, foptd_l, foptd_step, "
+                   "foptd_band; an integrating plant gets k e^(-Ls)/s and each rule's limit; a "
+                   "free inertia: foptd_damping=D (an inner rate loop during the step, kept in "
+                   "T_d) (bench/tune/README.md)")
       ->take_all();
   tune_pid->add_option("--set", tune_pid_args.overrides, "override a scenario key")->take_all();
   tune_pid->add_option("--out", tune_pid_args.out_dir, "output directory (default out/)");
