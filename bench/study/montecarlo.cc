@@ -173,8 +173,6 @@ std::vector<double> DrawMonteCarloSample(const std::vector<MonteCarloParameter>&
   return out;
 }
 
-std::string MonteCarloFileId(const std::string& label) { return PathComponent(label); }
-
 std::vector<std::string> MonteCarloSampleHeader(const MonteCarloPlan& plan) {
   std::vector<std::string> h = {"condition", "sample"};
   h.insert(h.end(), plan.columns.begin(), plan.columns.end());
@@ -612,7 +610,7 @@ MonteCarloPlan BuildMonteCarloPlan(const Study& study, const StudyOptions& opt,
                                  const std::vector<std::string>& set, int case_index) {
     MonteCarloCondition c;
     c.label = label;
-    c.id = MonteCarloFileId(label);
+    c.id = PathComponent(label);  // the folder rule of every study
     c.scenario = scenario;
     c.case_set = set;
     std::vector<Source> src;

@@ -59,14 +59,10 @@ std::vector<double> DrawMonteCarloSample(const std::vector<MonteCarloParameter>&
                                          const std::vector<double>& scenario_values, uint64_t seed,
                                          const std::string& condition, size_t sample);
 
-/// A condition label as a file name: PathComponent ("L<T" -> "L_lt_T", "L=T" stays), the rule
-/// of every study's folders.
-std::string MonteCarloFileId(const std::string& label);
-
 /// One condition of the plan.
 struct MonteCarloCondition {
   std::string label;                            ///< The case label ("base" without cases).
-  std::string id;                               ///< MonteCarloFileId(label).
+  std::string id;                               ///< PathComponent(label).
   std::string scenario;                         ///< Its base scenario file.
   std::vector<std::string> case_set;            ///< The case's `set`.
   std::vector<MonteCarloParameter> parameters;  ///< [montecarlo] parameters, then the case's.

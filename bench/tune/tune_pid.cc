@@ -361,4 +361,52 @@ TunerEntry PidTunerEntry() {
   return e;
 }
 
+LoopVerdicts VerifyLoops(const Recording& rec, const PidTuning& t) {
+  std::vector<std::pair<std::string, std::string>> loops;
+  for (const FoptdIdentification& m : t.models) loops.emplace_back(m.reference, m.measurement);
+  for (const UltimateGainResult& r : t.results) loops.emplace_back(r.reference, r.measurement);
+  LoopVerdicts out;
+  const size_t n = rec.rows();
+  if (n < 8) return out;
+  for (const auto& [r, y] : loops) {
+    const int ir = rec.Find(r), iy = rec.Find(y);
+    if (ir < 0 || iy < 0) continue;
+    const std::vector<double>& rv = rec.columns[ir];
+    const std::vector<double>& yv = rec.columns[iy];
+    double third = 0, last = 0, r_max = 0;
+    const size_t q3 = n / 2, q4 = n - n / 4;
+    for (size_t i = 0; i < n; ++i) {
+      const double e = std::abs(rv[i] - yv[i]);
+      r_max = std::max(r_max, std::abs(rv[i]));
+      if (i >= q3 && i < q4) third += e;
+      if (i >= q4) last += e;
+    }
+    third /= static_cast<double>(q4 - q3);
+    last /= static_cast<double>(n - q4);
+    if (last > 2 * third && last > 0.02 * r_max) {
+      out.problems.push_back(fmt::format(
+          "the loop {} -> {} is not stable in the scenario: its error |r - y| grows at the end "
+          "(mean {:.4g} over the last quarter of the run, {:.4g} over the quarter before)",
+          r, y, last, third));
+      continue;
+    }
+    const double dr = rv.back() - rv.front();
+    const double e_end = rv.back() - yv.back();
+    if (dr == 0 || !std::isfinite(dr)) continue;
+    const double share = std::abs(e_end / dr);
+    const std::string what = fmt::format(
+        "the loop {} -> {} ends {:.3g} % of its reference change {:.4g} away from it "
+        "(r - y = {:.4g} at t = {:g} s)",
+        r, y, 100 * share, dr, e_end, rec.time.back());
+    if (share > 0.5) {
+      out.problems.push_back(what +
+                             ": it did not get there (stalled, e.g. in friction, or too "
+                             "slow for the scenario's duration)");
+    } else if (share > 0.02) {
+      out.warnings.push_back(what + ": not settled within 2 % at the end of the run");
+    }
+  }
+  return out;
+}
+
 }  // namespace lb

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/record/recorder.h"
 #include "bench/scenario/scenario.h"
 #include "bench/tune/foptd.h"
 #include "bench/tune/pid_rules.h"
@@ -79,5 +80,21 @@ int RunTunePid(const std::string& scenario_path, const std::vector<std::string>&
 
 /// The tuner table's entry "pid" (setting `rule`, options UltimateGainOptions).
 TunerEntry PidTunerEntry();
+
+/// What the verification run says of each tuned loop, beyond the scenario's own checks.
+struct LoopVerdicts {
+  std::vector<std::string> problems;  ///< Failed: the loop is unstable or never got there.
+  std::vector<std::string> warnings;  ///< Printed: the loop did not settle at the end.
+};
+
+/// Per tuned loop (r -> y) of the verification run:
+///  - its error |r - y| grows at the end: the mean over the run's last quarter is more than twice
+///    that over the quarter before and more than 2 % of the largest |r| (any size when r is 0
+///    throughout) -> a problem (unstable, or leaving its operating range);
+///  - where r changed over the run (a step of dr): a final error above dr/2 is a problem (the loop
+///    did not get there, e.g. stalled in friction), above 2 % of dr a warning (not settled at the
+///    end of the scenario).
+/// A slowly converging loop or a sustained oscillation is not a problem.
+LoopVerdicts VerifyLoops(const Recording& rec, const PidTuning& t);
 
 }  // namespace lb

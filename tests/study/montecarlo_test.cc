@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "bench/core/error.h"
+#include "bench/run/sweep.h"
 #include "bench/study/study.h"
 #include "tests/cli/cli_test_util.h"
 #include "tests/study/study_test_util.h"
@@ -171,9 +172,9 @@ TEST_CASE("montecarlo: keys, array elements and file names", "[montecarlo]") {
         std::string::npos);
   CHECK(ErrorOf([] { ParseMonteCarloKey("model.params.den[-1]"); }).find("index") !=
         std::string::npos);
-  CHECK(MonteCarloFileId("L<T") == "L_lt_T");
-  CHECK(MonteCarloFileId("L>T") == "L_gt_T");
-  CHECK(MonteCarloFileId("L=T") == "L=T");
+  CHECK(PathComponent("L<T") == "L_lt_T");
+  CHECK(PathComponent("L>T") == "L_gt_T");
+  CHECK(PathComponent("L=T") == "L=T");
   MonteCarloCondition c;
   c.keys = {ParseMonteCarloKey("model.params.delay"), ParseMonteCarloKey("model.params.den[0]")};
   c.arrays = {{"model.params.den", {2.0, 1.0}}};
